@@ -1,0 +1,383 @@
+"""Typed, frozen, documented configuration, loaded from TOML and checked strictly.
+
+Every run is described by one :class:`ScenarioConfig`; a scenario file (``scenarios/*.toml``) holds
+only the keys that differ from the defaults below. Loading rejects unknown keys, wrong types,
+non-finite numbers and out-of-range values with a :class:`ConfigError` whose message names the
+dotted key and what is allowed. Each field documents its unit and frame in ``metadata["doc"]``.
+
+Example::
+
+    cfg = load_scenario("trot-forward", overrides=["controller.mpc.horizon=12"])
+    cfg.controller.mpc.horizon   # 12
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+SCENARIO_DIR = REPO_ROOT / "scenarios"
+MODEL_DIR = REPO_ROOT / "models"
+
+
+class ConfigError(ValueError):
+    """A configuration value is wrong; the message names the key and what is allowed."""
+
+
+def spec(default: Any, doc: str, *, ge: float | None = None, gt: float | None = None,
+         le: float | None = None, lt: float | None = None, length: int | None = None,
+         choices: tuple | None = None) -> Any:
+    """Dataclass field with documentation and range checks.
+
+    Args:
+        default: default value (tuples for vectors).
+        doc: meaning, unit and frame of the value.
+        ge, gt, le, lt: bounds applied to the number or to every element of a vector.
+        length: required length of a vector.
+        choices: allowed values.
+    """
+    meta = dict(doc=doc, ge=ge, gt=gt, le=le, lt=lt, length=length, choices=choices)
+    return field(default=default, metadata=meta)
+
+
+def section(cls: type) -> Any:
+    """Nested config section with its defaults."""
+    return field(default_factory=cls)
+
+
+# --------------------------------------------------------------------------------------------
+# Sections
+
+
+@dataclass(frozen=True)
+class CommandConfig:
+    """The operator's velocity command."""
+
+    velocity: tuple[float, float, float] = spec(
+        (0.0, 0.0, 0.0), "[vx, vy, yaw_rate] in the heading frame H, m/s and rad/s", length=3,
+        ge=-3.0, le=3.0)
+    ramp_time: float = spec(1.0, "time to ramp the command from zero after the trot starts, s",
+                            ge=0.0, le=60.0)
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """The MuJoCo plant (ground truth lives here only)."""
+
+    scene: str = spec("scalf3/scene.xml", "MJCF scene, relative to models/ or absolute")
+    timestep: float = spec(0.001, "physics time step, s", gt=0.0, le=0.005)
+    com_offset: tuple[float, float, float] = spec(
+        (0.0, 0.0, 0.0), "true trunk CoM relative to the trunk centre, frame B, m", length=3,
+        ge=-0.3, le=0.3)
+    friction: float = spec(0.8, "foot-floor sliding friction coefficient", gt=0.0, le=3.0)
+    trunk_mass: float = spec(300.0, "trunk mass (Table 1, simulation column), kg", gt=0.0,
+                             le=2000.0)
+
+
+@dataclass(frozen=True)
+class MpcWeights:
+    """Diagonal state weights Q of eq. 9 (per horizon step) and the force weight R."""
+
+    theta: tuple[float, float, float] = spec((5e4, 5e4, 1e3), "roll, pitch, yaw weight, 1/rad^2",
+                                             length=3, ge=0.0)
+    p: tuple[float, float, float] = spec((0.0, 0.0, 5e4), "x, y, z position weight, 1/m^2",
+                                         length=3, ge=0.0)
+    omega: tuple[float, float, float] = spec((10.0, 10.0, 10.0),
+                                             "angular velocity weight (W), s^2/rad^2", length=3,
+                                             ge=0.0)
+    v: tuple[float, float, float] = spec((1e3, 1e3, 1e2), "linear velocity weight (W), s^2/m^2",
+                                         length=3, ge=0.0)
+    force: float = spec(1e-4, "weight of every contact-force component, 1/N^2", gt=0.0)
+
+
+@dataclass(frozen=True)
+class MpcConfig:
+    """The condensed convex MPC of eq. 5-9."""
+
+    horizon: int = spec(10, "prediction horizon l, steps", ge=1, le=50)
+    dt: float = spec(1.0 / 30.0, "prediction step, s", gt=0.0, le=0.2)
+    decimation: int = spec(10, "solve every N controller ticks (and at every touchdown)", ge=1,
+                           le=100)
+    mu: float = spec(0.6, "friction coefficient of the friction pyramid", gt=0.0, le=2.0)
+    fz_max: float = spec(4000.0, "maximum vertical force of one foot, N", gt=0.0)
+    weights: MpcWeights = section(MpcWeights)
+
+
+@dataclass(frozen=True)
+class GaitConfig:
+    """Trot timing."""
+
+    frequency_hz: float = spec(1.5, "gait-cycle frequency 1/T, Hz", gt=0.2, le=5.0)
+    duty: float = spec(0.5, "duty factor (the two-foot MPC of eq. 1 needs 0.5)", ge=0.5, le=0.5)
+    step_height: float = spec(0.10, "swing apex above the stance height, h_step of eq. 11, m",
+                              gt=0.0, le=0.3)
+    stand_time: float = spec(0.5, "time standing on four feet before the trot starts, s",
+                             ge=0.0, le=60.0)
+
+
+@dataclass(frozen=True)
+class SwingConfig:
+    """Foothold (eq. 10) and swing-foot virtual-model control."""
+
+    k_v: tuple[float, float] = spec((0.08, 0.08), "velocity-error gains k_x, k_y of eq. 10, s",
+                                    length=2, ge=0.0, le=1.0)
+    kp: tuple[float, float, float] = spec((3000.0, 3000.0, 3000.0),
+                                          "virtual spring of the swing foot (H), N/m", length=3,
+                                          ge=0.0)
+    kd: tuple[float, float, float] = spec((60.0, 60.0, 60.0),
+                                          "virtual damper of the swing foot (H), N s/m", length=3,
+                                          ge=0.0)
+
+
+@dataclass(frozen=True)
+class StandConfig:
+    """Four-foot standing balance (before the trot starts; fallback force distribution)."""
+
+    kp: tuple[float, float, float] = spec((5e3, 5e3, 4e4), "trunk position spring, N/m",
+                                          length=3, ge=0.0)
+    kd: tuple[float, float, float] = spec((2e3, 2e3, 6e3), "trunk velocity damper, N s/m",
+                                          length=3, ge=0.0)
+    kp_rot: tuple[float, float, float] = spec((8e3, 2e4, 5e3), "trunk attitude spring, N m/rad",
+                                              length=3, ge=0.0)
+    kd_rot: tuple[float, float, float] = spec((800.0, 2000.0, 800.0),
+                                              "trunk attitude damper, N m s/rad", length=3, ge=0.0)
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """Trunk state estimation from IMU and stance-leg kinematics."""
+
+    velocity_gain: float = spec(30.0, "complementary-filter gain pulling the IMU-integrated "
+                                "velocity to leg odometry, 1/s", gt=0.0, le=1000.0)
+    height_gain: float = spec(30.0, "filter gain pulling height to leg kinematics, 1/s", gt=0.0,
+                              le=1000.0)
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """The controller (reads sensors only)."""
+
+    rate_hz: float = spec(1000.0, "controller tick rate, Hz", ge=100.0, le=10000.0)
+    height: float = spec(0.70, "nominal trunk-centre height above the ground H_b, m", gt=0.3,
+                         le=0.85)
+    trunk_mass: float = spec(300.0, "trunk mass m_r the controller assumes, kg", gt=0.0,
+                             le=2000.0)
+    mpc: MpcConfig = section(MpcConfig)
+    gait: GaitConfig = section(GaitConfig)
+    swing: SwingConfig = section(SwingConfig)
+    stand: StandConfig = section(StandConfig)
+    estimator: EstimatorConfig = section(EstimatorConfig)
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """One run: what to command, what the plant is, how the controller is set."""
+
+    name: str = spec("custom", "scenario name")
+    description: str = spec("", "one-line description")
+    duration: float = spec(10.0, "simulated time, s", gt=0.0, le=3600.0)
+    seed: int = spec(0, "seed of every random draw of the run", ge=0)
+    command: CommandConfig = section(CommandConfig)
+    plant: PlantConfig = section(PlantConfig)
+    controller: ControllerConfig = section(ControllerConfig)
+
+
+# --------------------------------------------------------------------------------------------
+# Loading, checking and writing
+
+
+def _type_name(tp: Any) -> str:
+    origin = typing.get_origin(tp)
+    if origin is tuple:
+        args = typing.get_args(tp)
+        return f"an array of {len(args)} {_type_name(args[0])}s"
+    return {float: "number", int: "integer", str: "string", bool: "boolean"}.get(tp, str(tp))
+
+
+def _check_number(key: str, value: Any, tp: type, meta: dict) -> float | int:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{key}: expected a {_type_name(tp)}, got {value!r}")
+    if tp is int and not isinstance(value, int):
+        raise ConfigError(f"{key}: expected an integer, got {value!r}")
+    if not math.isfinite(value):
+        raise ConfigError(f"{key}: must be a finite number, got {value!r}")
+    bounds = [("ge", ">=", lambda a, b: a >= b), ("gt", ">", lambda a, b: a > b),
+              ("le", "<=", lambda a, b: a <= b), ("lt", "<", lambda a, b: a < b)]
+    for name, sym, ok in bounds:
+        b = meta.get(name)
+        if b is not None and not ok(value, b):
+            allowed = " and ".join(f"{s} {meta[n]}" for n, s, _ in bounds if meta.get(n) is not None)
+            raise ConfigError(f"{key}: {value!r} is out of range (allowed: {allowed})")
+    return float(value) if tp is float else value
+
+
+def _check_value(key: str, value: Any, tp: Any, meta: dict) -> Any:
+    origin = typing.get_origin(tp)
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(value, (list, tuple)) or len(value) != len(args):
+            raise ConfigError(f"{key}: expected {_type_name(tp)}, got {value!r}")
+        return tuple(_check_number(f"{key}[{i}]", v, a, meta) for i, (v, a) in
+                     enumerate(zip(value, args)))
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key}: expected true or false, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key}: expected a string, got {value!r}")
+        if meta.get("choices") and value not in meta["choices"]:
+            raise ConfigError(f"{key}: {value!r} is not one of {list(meta['choices'])}")
+        return value
+    if tp in (int, float):
+        return _check_number(key, value, tp, meta)
+    raise TypeError(f"unsupported config type {tp} for {key}")
+
+
+def _build(cls: type, data: dict, prefix: str = "") -> Any:
+    """Instantiate ``cls`` from ``data`` (a TOML table), checking every key."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{prefix.rstrip('.') or 'config'}: expected a table, got {data!r}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ConfigError(f"{prefix}{unknown[0]}: unknown key (allowed in "
+                          f"{prefix.rstrip('.') or 'the top level'}: {', '.join(fields)})")
+    kwargs = {}
+    for name, f in fields.items():
+        if name not in data:
+            continue
+        tp = hints[name]
+        if dataclasses.is_dataclass(tp):
+            kwargs[name] = _build(tp, data[name], f"{prefix}{name}.")
+        else:
+            kwargs[name] = _check_value(prefix + name, data[name], tp, dict(f.metadata))
+    return cls(**kwargs)
+
+
+def _check_defaults(cfg: Any, prefix: str = "") -> None:
+    """Check cross-field rules that single fields cannot express."""
+    if isinstance(cfg, ScenarioConfig):
+        period = 1.0 / cfg.controller.rate_hz
+        ratio = period / cfg.plant.timestep
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ConfigError(f"controller.rate_hz: {cfg.controller.rate_hz} Hz is not an integer "
+                              f"divisor of the plant rate 1/plant.timestep = "
+                              f"{1.0 / cfg.plant.timestep:g} Hz")
+
+
+def _set_dotted(data: dict, key: str, value: Any) -> None:
+    parts = key.split(".")
+    node = data
+    for p in parts[:-1]:
+        child = node.setdefault(p, {})
+        if not isinstance(child, dict):
+            raise ConfigError(f"{key}: {p} is not a table")
+        node = child
+    node[parts[-1]] = value
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parse one ``KEY=VALUE`` override (VALUE in TOML syntax; bare words become strings)."""
+    if "=" not in text:
+        raise ConfigError(f"--set {text!r}: expected KEY=VALUE, e.g. duration=5 or "
+                          "command.velocity=[0.5,0,0]")
+    key, raw = (s.strip() for s in text.split("=", 1))
+    if not key or not all(p.isidentifier() for p in key.split(".")):
+        raise ConfigError(f"--set {text!r}: {key!r} is not a dotted key such as "
+                          "controller.mpc.horizon")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        if raw and all(c.isalnum() or c in "-_./" for c in raw) and raw.lower() not in ("nan", "inf"):
+            value = raw
+        else:
+            raise ConfigError(f"--set {key}: {raw!r} is not a TOML value (numbers, true/false, "
+                              "[a, b, c] or a quoted string)") from None
+    return key, value
+
+
+def scenario_names() -> list[str]:
+    """Names of the shipped scenarios (``scenarios/*.toml``)."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+
+
+def resolve_scenario_path(name_or_path: str) -> Path:
+    """Path of a shipped scenario name or of a TOML file."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        if not p.is_file():
+            raise ConfigError(f"scenario file {name_or_path!r} does not exist")
+        return p
+    shipped = SCENARIO_DIR / f"{name_or_path}.toml"
+    if shipped.is_file():
+        return shipped
+    raise ConfigError(f"scenario {name_or_path!r}: no such shipped scenario (one of: "
+                      f"{', '.join(scenario_names())}) nor a TOML file")
+
+
+def config_from_dict(data: dict) -> ScenarioConfig:
+    """Checked :class:`ScenarioConfig` from a nested dict."""
+    cfg = _build(ScenarioConfig, data)
+    _check_defaults(cfg)
+    return cfg
+
+
+def load_scenario(name_or_path: str, overrides: list[str] | tuple[str, ...] = ()) -> ScenarioConfig:
+    """Load a shipped scenario or a TOML file and apply ``KEY=VALUE`` overrides.
+
+    Raises:
+        ConfigError: naming the key and what is allowed.
+    """
+    path = resolve_scenario_path(name_or_path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: malformed TOML ({e})") from None
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot be read ({e.strerror})") from None
+    data.setdefault("name", path.stem)
+    for text in overrides:
+        key, value = parse_override(text)
+        _set_dotted(data, key, value)
+    return config_from_dict(data)
+
+
+def to_dict(cfg: Any) -> dict:
+    """Nested plain dict of a config (tuples as lists), for TOML and JSON."""
+    out = {}
+    for f in dataclasses.fields(cfg):
+        v = getattr(cfg, f.name)
+        if dataclasses.is_dataclass(v):
+            out[f.name] = to_dict(v)
+        elif isinstance(v, tuple):
+            out[f.name] = list(v)
+        else:
+            out[f.name] = v
+    return out
+
+
+def to_toml(cfg: Any) -> str:
+    """The resolved config as TOML text (every key, defaults included)."""
+    return tomli_w.dumps(to_dict(cfg))
+
+
+def describe(cls: type = ScenarioConfig, prefix: str = "") -> list[tuple[str, Any, str]]:
+    """Every key with its default and documentation, for the user guide."""
+    rows = []
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if dataclasses.is_dataclass(hints[f.name]):
+            rows += describe(hints[f.name], f"{prefix}{f.name}.")
+        else:
+            rows.append((prefix + f.name, f.default, f.metadata.get("doc", "")))
+    return rows
