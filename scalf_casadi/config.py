@@ -93,9 +93,9 @@ class MpcWeights:
     omega: tuple[float, float, float] = spec((10.0, 10.0, 10.0),
                                              "angular velocity weight (W), s^2/rad^2", length=3,
                                              ge=0.0)
-    v: tuple[float, float, float] = spec((1e3, 1e3, 1e2), "linear velocity weight (W), s^2/m^2",
+    v: tuple[float, float, float] = spec((1e3, 1e3, 1e3), "linear velocity weight (W), s^2/m^2",
                                          length=3, ge=0.0)
-    force: float = spec(1e-4, "weight of every contact-force component, 1/N^2", gt=0.0)
+    force: float = spec(3e-6, "weight of every contact-force component, 1/N^2", gt=0.0)
 
 
 @dataclass(frozen=True)
@@ -314,7 +314,7 @@ def scenario_names() -> list[str]:
 def resolve_scenario_path(name_or_path: str) -> Path:
     """Path of a shipped scenario name or of a TOML file."""
     p = Path(name_or_path)
-    if p.suffix == ".toml" or p.exists():
+    if p.suffix == ".toml" or p.is_file():
         if not p.is_file():
             raise ConfigError(f"scenario file {name_or_path!r} does not exist")
         return p
@@ -340,9 +340,11 @@ def load_scenario(name_or_path: str, overrides: list[str] | tuple[str, ...] = ()
     """
     path = resolve_scenario_path(name_or_path)
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: malformed TOML ({e})") from None
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
     except OSError as e:
         raise ConfigError(f"{path}: cannot be read ({e.strerror})") from None
     data.setdefault("name", path.stem)

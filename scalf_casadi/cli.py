@@ -1,0 +1,336 @@
+"""Command line: ``scalf list | run | bench | plot``.
+
+``scalf list``
+    The shipped scenarios (``scenarios/*.toml``) with their descriptions.
+``scalf run SCENARIO [--set KEY=VALUE]... [--out DIR] [--quiet]``
+    Load the scenario (a shipped name or a TOML path), apply the overrides, simulate the closed
+    loop and write ``DIR/config.toml`` (the resolved config), ``DIR/log.npz``, ``DIR/metrics.json``
+    and the PNG plots; ``DIR`` defaults to ``results/<scenario name>/`` under the working folder.
+``scalf bench [--duration S] [--set KEY=VALUE]...``
+    Run ``trot-in-place`` quietly (10 s by default) and print the timings of the run against the
+    budgets below. Writes no files.
+``scalf plot LOG.npz [--out DIR]``
+    Re-plot a saved log (into the log's folder by default).
+
+Exit codes: 0 success; 1 the simulation failed (partial results are still written); 2 bad input
+(a configuration error, a malformed ``--set``, a missing file, an unwritable output folder),
+reported as one line ``scalf: error: <message>`` on stderr; 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from typing import Any
+
+from scalf_casadi.config import ConfigError, load_scenario, scenario_names, to_toml
+
+MPC_BUDGET_US = 500.0
+"""Wall-time budget of one MPC solve, us."""
+RTF_REQUIREMENT = 10.0
+"""Closed-loop real-time factor the design requires."""
+RTF_GOAL = 20.0
+"""Closed-loop real-time factor the design aims for."""
+BENCH_SCENARIO = "trot-in-place"
+BENCH_DURATION_S = 10.0
+
+
+class UsageError(Exception):
+    """Bad input that is not a configuration value (exit code 2)."""
+
+
+class RunFailure(Exception):
+    """The run could not be carried out (one line on stderr, exit ``code``)."""
+
+    def __init__(self, message: str, code: int = 1) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argparse parser whose errors are one line (raised, reported by :func:`main`)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def _one_line(e: BaseException) -> str:
+    text = " ".join(str(e).split())
+    return text or type(e).__name__
+
+
+# --------------------------------------------------------------------------------------------
+# Helpers
+
+
+def _prepare_out_dir(path: Path) -> Path:
+    """Create ``path`` if needed and check a file can be written there."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".scalf-write-test-"):
+            pass
+    except OSError as e:
+        raise UsageError(f"output folder '{path}' is not writable "
+                         f"({e.strerror or _one_line(e)})") from None
+    return path
+
+
+def _import_simulate() -> Any:
+    try:
+        from scalf_casadi.sim.loop import simulate
+    except ImportError as e:
+        raise RunFailure(f"the closed loop scalf_casadi.sim.loop cannot be imported "
+                         f"({_one_line(e)})") from None
+    return simulate
+
+
+def _output_names() -> tuple[str, ...]:
+    from scalf_casadi.report.plots import PLOT_FILES
+    return ("config.toml", "log.npz", "metrics.json", *PLOT_FILES)
+
+
+def _write_results(log: Any, cfg: Any, out: Path, strict: bool = True) -> tuple[dict | None, list]:
+    """Write log.npz, metrics.json and the plots; returns (metrics, failures).
+
+    With ``strict=False`` (a partial log after a failure) every step is attempted and failures
+    are collected instead of raised.
+    """
+    from scalf_casadi.report.plots import plot_run
+    from scalf_casadi.sim.metrics import compute_metrics, write_metrics
+
+    metrics = None
+    failures = []
+
+    def attempt(what: str, fn: Any) -> Any:
+        if strict:
+            return fn()
+        try:
+            return fn()
+        except Exception as e:  # noqa: BLE001 - partial results: keep going, report at the end
+            failures.append(f"{what}: {_one_line(e)}")
+            return None
+
+    attempt("log.npz", lambda: log.save(out / "log.npz"))
+    metrics = attempt("metrics", lambda: compute_metrics(log, cfg))
+    if metrics is not None:
+        attempt("metrics.json", lambda: write_metrics(metrics, out / "metrics.json"))
+    attempt("plots", lambda: plot_run(log, out, name=cfg.name))
+    return metrics, failures
+
+
+def _fmt(x: Any, spec: str = ".2f") -> str:
+    return "n/a" if x is None else format(float(x), spec)
+
+
+def _summary(m: dict, cfg: Any, out: Path) -> str:
+    status = (f"FELL at {_fmt(m['fall_time_s'])} s" if m["fell"] else
+              "completed, no fall" if m["completed"] else "stopped early, no fall")
+    vx, vy = m["velocity_mps"]["mean"]
+    cx, cy, cw = cfg.command.velocity
+    ex, ey = m["velocity_mps"]["rms_error"]
+    lines = [
+        f"{m['scenario']}: {_fmt(m['sim_time_s'], '.1f')} s simulated, {status}",
+        f"  roll rms {_fmt(m['roll_deg']['rms'])} deg (max {_fmt(m['roll_deg']['max_abs'])}), "
+        f"pitch rms {_fmt(m['pitch_deg']['rms'])} deg (max {_fmt(m['pitch_deg']['max_abs'])})",
+        f"  mean velocity [{_fmt(vx)}, {_fmt(vy)}] m/s for command [{cx:.2f}, {cy:.2f}] "
+        f"(rms error [{_fmt(ex)}, {_fmt(ey)}]); yaw rate {_fmt(m['yaw_rate_radps']['mean'])} "
+        f"rad/s for {cw:.2f}",
+        f"  real-time factor {_fmt(m['real_time_factor'], '.1f')}x "
+        f"(wall {_fmt(m['wall_time_s'])} s); MPC solve median "
+        f"{_fmt(m['mpc_solve_us']['median'], '.0f')} us",
+        f"  results in {out}/ (config.toml, log.npz, metrics.json, *.png)",
+    ]
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------------------------
+# Commands
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    names = scenario_names()
+    width = max((len(n) for n in names), default=0)
+    for name in names:
+        print(f"{name:<{width}}  {load_scenario(name).description}")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    cfg = load_scenario(args.scenario, args.set or [])
+    out = Path(args.out) if args.out else Path("results") / cfg.name
+    _prepare_out_dir(out)
+    simulate = _import_simulate()
+    for name in _output_names():  # never leave a previous run's files next to this config
+        (out / name).unlink(missing_ok=True)
+    (out / "config.toml").write_text(to_toml(cfg))
+
+    try:
+        log = simulate(cfg, progress=not args.quiet)
+    except (Exception, KeyboardInterrupt) as exc:
+        partial = getattr(exc, "log", None)
+        if partial is not None:
+            _, failures = _write_results(partial, cfg, out, strict=False)
+            note = f"partial results in {out}/" + (f" ({'; '.join(failures)})" if failures else "")
+        else:
+            note = f"only config.toml written to {out}/"
+        interrupted = partial is not None and partial.meta.get("reason") == "interrupted"
+        if isinstance(exc, KeyboardInterrupt) or interrupted:
+            raise RunFailure(f"interrupted; {note}", code=130) from None
+        code = 2 if isinstance(exc, ConfigError) else 1
+        raise RunFailure(f"simulation failed: {type(exc).__name__}: {_one_line(exc)}; {note}",
+                         code=code) from None
+
+    metrics, _ = _write_results(log, cfg, out)
+    from scalf_casadi.sim.metrics import nan_to_none
+    print(_summary(nan_to_none(metrics), cfg, out))
+    return 0
+
+
+def _bench_rows(m: dict, cfg: Any) -> list[tuple[str, ...]]:
+    """Rows (quantity, value, reference, ratio, verdict) of the bench table."""
+    tick_period_us = 1e6 / cfg.controller.rate_hz
+    step_us = 1e6 * cfg.plant.timestep
+    rtf = m["real_time_factor"]
+
+    def us(x: float) -> str:
+        return f"{x:.1f} us"
+
+    def ratio(x: float, ref: float, what: str) -> str:
+        return f"{x / ref:.2f} x {what}"
+
+    def verdict(ok: bool) -> str:
+        return "ok" if ok else "MISSED"
+
+    mpc, tick, plant = m["mpc_solve_us"], m["controller_tick_us"], m["plant_step_us"]
+    rows = [
+        ("MPC solve, median", us(mpc["median"]), f"budget {MPC_BUDGET_US:.0f} us",
+         ratio(mpc["median"], MPC_BUDGET_US, "budget"), verdict(mpc["median"] <= MPC_BUDGET_US)),
+        ("MPC solve, p99", us(mpc["p99"]), f"budget {MPC_BUDGET_US:.0f} us",
+         ratio(mpc["p99"], MPC_BUDGET_US, "budget"), verdict(mpc["p99"] <= MPC_BUDGET_US)),
+        ("controller tick, median", us(tick["median"]), f"tick period {tick_period_us:.0f} us",
+         ratio(tick["median"], tick_period_us, "period"), ""),
+        ("controller tick, p99", us(tick["p99"]), f"tick period {tick_period_us:.0f} us",
+         ratio(tick["p99"], tick_period_us, "period"), ""),
+        ("MuJoCo step, median", us(plant["median"]), f"physics step {step_us:.0f} us",
+         f"{step_us / plant['median']:.1f} x real time", ""),
+        ("closed-loop real-time factor", f"{rtf:.1f} x", f"requirement {RTF_REQUIREMENT:.0f} x",
+         ratio(rtf, RTF_REQUIREMENT, "requirement"), verdict(rtf >= RTF_REQUIREMENT)),
+        ("", "", f"goal {RTF_GOAL:.0f} x", ratio(rtf, RTF_GOAL, "goal"),
+         verdict(rtf >= RTF_GOAL)),
+    ]
+    return rows
+
+
+def _table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+    line = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()  # noqa: E731
+    return "\n".join([line(header), line(tuple("-" * w for w in widths)), *map(line, rows)])
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    cfg = load_scenario(BENCH_SCENARIO, [f"duration={args.duration!r}", *(args.set or [])])
+    simulate = _import_simulate()
+    try:
+        log = simulate(cfg, progress=False)
+    except KeyboardInterrupt:
+        raise RunFailure("interrupted", code=130) from None
+    except Exception as exc:  # noqa: BLE001 - reported on one line
+        partial = getattr(exc, "log", None)
+        if partial is not None and partial.meta.get("reason") == "interrupted":
+            raise RunFailure("interrupted", code=130) from None
+        raise RunFailure(f"simulation failed: {type(exc).__name__}: {_one_line(exc)}",
+                         code=2 if isinstance(exc, ConfigError) else 1) from None
+
+    from scalf_casadi.sim.metrics import compute_metrics
+    m = compute_metrics(log, cfg)
+    n_solves = len(log["mpc_solve_us"])
+    print(f"scalf bench: {cfg.name}, {m['sim_time_s']:.1f} s simulated, {log.n} controller ticks "
+          f"at {cfg.controller.rate_hz:g} Hz, {n_solves} MPC solves")
+    if m["fell"] or not m["completed"]:
+        print(f"warning: the run did not complete ({log.meta.get('reason', 'no reason given')}); "
+              "the timings cover a partial run")
+    print(_table(("quantity", "value", "reference", "ratio", ""),
+                 _bench_rows(m, cfg)))
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from scalf_casadi.report.plots import plot_run
+    from scalf_casadi.sim.log import RunLog
+
+    path = Path(args.log)
+    if not path.is_file():
+        raise UsageError(f"log '{path}' does not exist")
+    try:
+        log = RunLog.load(path)
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
+        raise UsageError(f"'{path}' is not a scalf run log ({_one_line(e)})") from None
+    out = Path(args.out) if args.out else path.parent
+    _prepare_out_dir(out)
+    written = plot_run(log, out, name=_log_name(path))
+    print(f"wrote {', '.join(p.name for p in written)} to {out}/")
+    return 0
+
+
+def _log_name(path: Path) -> str:
+    """Scenario name of a saved log: from the config.toml beside it, else the folder name."""
+    import tomllib
+
+    try:
+        return str(tomllib.loads((path.parent / "config.toml").read_text())["name"])
+    except (OSError, KeyError, ValueError):
+        return path.resolve().parent.name
+
+
+# --------------------------------------------------------------------------------------------
+# Entry point
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="scalf", description="Convex-MPC trot of the Scalf-III quadruped in MuJoCo.",
+                epilog="Exit codes: 0 ok, 1 simulation failed, 2 bad input, 130 interrupted.")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    s = sub.add_parser("list", help="list the shipped scenarios")
+    s.set_defaults(func=_cmd_list)
+
+    set_help = ("override a config key, VALUE in TOML syntax (e.g. duration=5, "
+                "command.velocity=[0.5,0,0]); repeatable")
+    s = sub.add_parser("run", help="simulate a scenario and write config, log, metrics, plots")
+    s.add_argument("scenario", metavar="SCENARIO", help="shipped scenario name or TOML file")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
+    s.add_argument("--out", metavar="DIR", help="output folder (default results/<name>/)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=_cmd_run)
+
+    s = sub.add_parser("bench", help=f"time a {BENCH_SCENARIO} run against the budgets")
+    s.add_argument("--duration", type=float, default=BENCH_DURATION_S, metavar="S",
+                   help=f"simulated time, s (default {BENCH_DURATION_S:g})")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
+    s.set_defaults(func=_cmd_bench)
+
+    s = sub.add_parser("plot", help="re-plot a saved log")
+    s.add_argument("log", metavar="LOG.npz", help="log written by 'scalf run'")
+    s.add_argument("--out", metavar="DIR", help="output folder (default: the log's folder)")
+    s.set_defaults(func=_cmd_plot)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``scalf`` command line; returns the exit code."""
+    try:
+        args = _parser().parse_args(argv)
+        return args.func(args)
+    except (ConfigError, UsageError) as e:
+        print(f"scalf: error: {_one_line(e)}", file=sys.stderr)
+        return 2
+    except RunFailure as e:
+        print(f"scalf: error: {_one_line(e)}", file=sys.stderr)
+        return e.code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

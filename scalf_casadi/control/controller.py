@@ -1,0 +1,311 @@
+"""The controller tick as CasADi functions with explicit state (memory in, memory out).
+
+One tick at 1 kHz reads a sensor frame and the command and writes 12 joint torques:
+
+1. ``controller_sense`` (mem, sensors, command, params) -> (mem', mpc_input, due, aux, estimate):
+   state estimation, trot schedule, swing legs (eq. 10-11 + VMC), the four-foot stand
+   distribution, and the MPC input (stance feet, next landing points, CoM and payload estimates).
+2. ``mpc_step`` (mpc_input, mpc_params) -> forces of the stance pair (eq. 5-9), only when ``due``
+   (every ``decimation`` ticks and at every touchdown).
+3. ``controller_actuate`` (mem', aux, u0, solved) -> (mem'', tau): stance torques
+   tau = -J^T R_WB^T F (forces held between solves), torque limits.
+
+Python (:class:`Controller`), the generated C and the FMU run these same three functions; the
+only logic outside them is "call ``mpc_step`` if ``due``".
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from scalf_casadi.config import ControllerConfig
+from scalf_casadi.control.gait import trot_phase
+from scalf_casadi.control.mpc import MpcProblem, MpcSolver
+from scalf_casadi.control.stand import distribute_wrench, stand_wrench
+from scalf_casadi.control.swing import landing_point, swing_reference, virtual_model_force
+from scalf_casadi.conventions import N_JOINTS, N_LEGS, TROT_PAIRS
+from scalf_casadi.estimation.state_estimator import estimate_trunk
+from scalf_casadi.kinematics.leg import leg_kinematics_function
+from scalf_casadi.kinematics.robot import RobotDescription, load_robot
+from scalf_casadi.layout import Field, Layout
+from scalf_casadi.model.state import MPC_INPUT, TRUNK_STATE
+from scalf_casadi.model.trunk import gravity_vector
+from scalf_casadi.rotations import rot_z
+from scalf_casadi.signals import COMMAND, SENSORS
+
+CTRL_PARAMS = Layout("controller_params", [
+    Field("dt", 1, "s", "controller tick"),
+    Field("height", 1, "m", "nominal trunk-centre height above the ground H_b"),
+    Field("period", 1, "s", "gait period T"),
+    Field("step_height", 1, "m", "swing apex h_step (eq. 11)"),
+    Field("stand_time", 1, "s", "four-foot standing time before the trot"),
+    Field("k_v", 2, "s", "velocity-error gains of eq. 10"),
+    Field("swing_kp", 3, "N/m", "swing-foot virtual spring, H"),
+    Field("swing_kd", 3, "N s/m", "swing-foot virtual damper, H"),
+    Field("stand_kp", 3, "N/m", "stand: trunk position spring"),
+    Field("stand_kd", 3, "N s/m", "stand: trunk velocity damper"),
+    Field("stand_kp_rot", 3, "N m/rad", "stand: attitude spring"),
+    Field("stand_kd_rot", 3, "N m s/rad", "stand: attitude damper"),
+    Field("velocity_gain", 1, "1/s", "estimator: leg-odometry velocity gain"),
+    Field("height_gain", 1, "1/s", "estimator: leg-kinematics height gain"),
+    Field("decimation", 1, "ticks", "MPC solved every N ticks (and at touchdown)"),
+    Field("trunk_mass", 1, "kg", "trunk mass m_r assumed by the controller"),
+    Field("foot_radius", 1, "m", "foot sphere radius"),
+    Field("tau_max", N_JOINTS, "N m", "joint torque limits"),
+])
+"""Gains and robot constants of the tick (FMU parameters)."""
+
+MEMORY = Layout("controller_memory", [
+    Field("t", 1, "s", "controller time since start"),
+    Field("p", 3, "m", "trunk position estimate (z: height above the stance feet), W"),
+    Field("v", 3, "m/s", "trunk velocity estimate, W"),
+    Field("foot_ref", 3 * N_LEGS, "m", "swing-foot references, H relative to the trunk centre"),
+    Field("forces", 3 * N_LEGS, "N", "ground forces held for each foot, W"),
+    Field("pair", 1, "", "standing pair at the last tick (-1 four feet, 0 A, 1 B)"),
+    Field("ticks_since_mpc", 1, "ticks", "ticks since the last MPC solve"),
+    Field("r_com", 3, "m", "CoM offset estimate, B"),
+    Field("m_pyl", 1, "kg", "payload mass estimate"),
+])
+"""Everything the controller remembers from one tick to the next."""
+
+AUX = Layout("controller_aux", [
+    Field("tau_free", N_JOINTS, "N m", "torques of swing legs (and of the stand distribution)"),
+    Field("force_map", 9 * N_LEGS, "m", "per leg -J^T R_WB^T (row-major 3x3)"),
+    Field("stance", N_LEGS, "1", "legs standing by schedule"),
+])
+"""What ``controller_sense`` hands to ``controller_actuate`` within one tick."""
+
+ESTIMATE = Layout("estimate", [
+    Field("rpy", 3, "rad", "roll, pitch, yaw"),
+    Field("v_H", 3, "m/s", "trunk velocity, H"),
+    Field("height", 1, "m", "trunk height above the stance feet"),
+    Field("stance", N_LEGS, "1", "scheduled stance"),
+    Field("r_com", 3, "m", "CoM offset estimate, B"),
+    Field("m_pyl", 1, "kg", "payload mass estimate"),
+])
+"""Outputs of the tick besides torques (logs, FMU outputs)."""
+
+
+def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndarray:
+    """Pack :data:`CTRL_PARAMS` from the config and the robot description."""
+    return CTRL_PARAMS.pack(dict(
+        dt=1.0 / cfg.rate_hz, height=cfg.height, period=1.0 / cfg.gait.frequency_hz,
+        step_height=cfg.gait.step_height, stand_time=cfg.gait.stand_time, k_v=cfg.swing.k_v,
+        swing_kp=cfg.swing.kp, swing_kd=cfg.swing.kd, stand_kp=cfg.stand.kp,
+        stand_kd=cfg.stand.kd, stand_kp_rot=cfg.stand.kp_rot, stand_kd_rot=cfg.stand.kd_rot,
+        velocity_gain=cfg.estimator.velocity_gain, height_gain=cfg.estimator.height_gain,
+        decimation=cfg.mpc.decimation, trunk_mass=cfg.trunk_mass,
+        foot_radius=robot.foot_radius, tau_max=robot.torque_limits))
+
+
+def initial_memory(cfg: ControllerConfig) -> np.ndarray:
+    """Memory at power-on: standing at the nominal height, at rest."""
+    return MEMORY.pack(dict(p=[0.0, 0.0, cfg.height], pair=-1.0,
+                            ticks_since_mpc=float(cfg.mpc.decimation)), default=0.0)
+
+
+def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
+    """``controller_sense``: estimation, gait, swing, stand, MPC input (see module doc).
+
+    ``height`` (m) places the neutral footholds (feet under the thigh joints) of eq. 10.
+    """
+    mem = ca.SX.sym("mem", MEMORY.size)
+    sens = ca.SX.sym("sensors", SENSORS.size)
+    cmd = ca.SX.sym("command", COMMAND.size)
+    par = ca.SX.sym("params", CTRL_PARAMS.size)
+    M, S, P = MEMORY.unpack(mem), SENSORS.unpack(sens), CTRL_PARAMS.unpack(par)
+    dt, period = P["dt"], P["period"]
+    leg_kin = leg_kinematics_function(robot)
+    neutral_B = robot.home_foot_positions_B(height)
+
+    t = M["t"] + dt
+    gait = trot_phase(t, period, P["stand_time"])
+    est = estimate_trunk(S["quat"], S["gyro"], S["acc"], S["q"], S["dq"], gait.stance, M["p"],
+                         M["v"], leg_kin, dt, P["velocity_gain"], P["height_gain"],
+                         P["foot_radius"])
+    R_WB, yaw = est.R_WB, est.rpy[2]
+    R_WH = rot_z(yaw)
+    R_HB = R_WH.T @ R_WB
+    v_H = R_WH.T @ est.v_W
+    cmd_v = cmd[0:3]
+    v_d_H = ca.vertcat(cmd_v[0], cmd_v[1], 0)
+    height = est.p_W[2]
+    r_com_B = M["r_com"]
+    c_xy_H = (R_HB @ r_com_B)[0:2]
+
+    # Swing legs: eq. 10 landing point, eq. 11 reference, VMC force -> torques.
+    tau_free = ca.SX.zeros(N_JOINTS)
+    foot_ref_next = ca.SX.zeros(3 * N_LEGS)
+    land_H = []
+    new_swing = []
+    for i in range(N_LEGS):
+        hip_H = R_HB @ ca.DM(neutral_B[i])
+        land = landing_point(hip_H, v_H, v_d_H, est.w_W[2], cmd_v[2], period, P["k_v"], c_xy_H)
+        land_H.append(land)
+        p_F_H = R_HB @ est.p_BF[i, :].T
+        v_F_H = R_HB @ (ca.cross(est.w_B, est.p_BF[i, :].T) + est.v_BF[i, :].T)
+        was_stance = ca.if_else(M["pair"] < 0, 1, _stance_of_pair(M["pair"])[i])
+        lifted = ca.logic_and(gait.stance[i] < 0.5, was_stance > 0.5)
+        new_swing.append(lifted)
+        xy_prev = ca.if_else(lifted, p_F_H[0:2], M["foot_ref"][3 * i:3 * i + 2])
+        p_ref, v_ref = swing_reference(xy_prev, land, gait.t_swing, period, dt, height,
+                                       P["foot_radius"], P["step_height"])
+        f_H = virtual_model_force(p_ref, v_ref, p_F_H, v_F_H, P["swing_kp"], P["swing_kd"])
+        tau_i = est.J_B[i].T @ (R_HB.T @ f_H)
+        tau_free[3 * i:3 * i + 3] = (1 - gait.stance[i]) * tau_i
+        foot_ref_next[3 * i:3 * i + 3] = ca.if_else(gait.stance[i] > 0.5, p_F_H, p_ref)
+
+    # Stance-force map tau = -J^T R_WB^T F (paper Sec. III; legs are light, so no leg dynamics).
+    force_map = ca.SX.zeros(9 * N_LEGS)
+    for i in range(N_LEGS):
+        Mi = -est.J_B[i].T @ R_WB.T
+        force_map[9 * i:9 * i + 9] = ca.reshape(Mi.T, 9, 1)
+
+    # Foot positions relative to the trunk centre, W axes.
+    r_W = ca.vertcat(*[(R_WB @ est.p_BF[i, :].T).T for i in range(N_LEGS)])
+    r_com_W = R_WB @ r_com_B
+
+    # Four-foot stand: static distribution of a PD wrench (before the trot).
+    mass = P["trunk_mass"] + M["m_pyl"]
+    wrench = stand_wrench(est.rpy, est.w_W, est.p_W, est.v_W, P["height"], mass, P["stand_kp"],
+                          P["stand_kd"], P["stand_kp_rot"], P["stand_kd_rot"])
+    stand_forces = distribute_wrench(r_W - ca.repmat(r_com_W.T, N_LEGS, 1), ca.DM.ones(N_LEGS),
+                                     wrench)
+
+    # MPC input: current pair and the landing points of the next pair (eq. 10), W axes.
+    pair_now = ca.if_else(gait.trotting, gait.pair, 0)
+    (fa, ha), (fb, hb) = TROT_PAIRS
+    is_b = pair_now > 0.5
+    front, hind = ca.if_else(is_b, r_W[fb, :].T, r_W[fa, :].T), ca.if_else(is_b, r_W[hb, :].T,
+                                                                            r_W[ha, :].T)
+    ground_z = -height + P["foot_radius"]
+    v_d_W = R_WH @ v_d_H
+
+    def landing_W(leg):
+        xy = land_H[leg]
+        # Where the hip will be at touchdown: move along the command for the remaining time.
+        return R_WH @ ca.vertcat(xy, 0) + v_d_W * gait.t_switch + ca.vertcat(0, 0, ground_z)
+
+    nfront = ca.if_else(is_b, landing_W(fa), landing_W(fb))
+    nhind = ca.if_else(is_b, landing_W(ha), landing_W(hb))
+    # X(0) in the order of TRUNK_STATE; flat terrain (alpha = beta = 0) until a terrain estimate.
+    x0 = ca.vertcat(est.rpy, est.p_W, est.w_W, est.v_W, gravity_vector(0, 0))
+    assert x0.numel() == TRUNK_STATE.size
+    mpc_input = ca.vertcat(x0, cmd_v, P["height"] - P["foot_radius"], front, hind, nfront, nhind,
+                           gait.t_switch, period / 2, r_com_B, M["m_pyl"])
+    assert mpc_input.numel() == MPC_INPUT.size
+
+    touchdown = ca.logic_and(gait.trotting, gait.pair != M["pair"])
+    due = ca.logic_and(gait.trotting, ca.logic_or(touchdown,
+                                                  M["ticks_since_mpc"] + 1 >= P["decimation"]))
+
+    forces_held = ca.if_else(gait.trotting, _mask_forces(M["forces"], gait.stance), stand_forces)
+    mem_next = ca.vertcat(t, est.p_W, est.v_W, foot_ref_next, forces_held, gait.pair,
+                          M["ticks_since_mpc"] + 1, M["r_com"], M["m_pyl"])
+    aux = ca.vertcat(tau_free, force_map, gait.stance)
+    estimate = ca.vertcat(est.rpy, v_H, height, gait.stance, M["r_com"], M["m_pyl"])
+    return ca.Function("controller_sense", [mem, sens, cmd, par],
+                       [mem_next, mpc_input, due, aux, estimate],
+                       ["mem", "sensors", "command", "params"],
+                       ["mem_next", "mpc_input", "due", "aux", "estimate"])
+
+
+def _stance_of_pair(pair) -> list:
+    """Stance flags (4 expressions) of a pair index (0 A, 1 B)."""
+    out = [0] * N_LEGS
+    for p, legs in enumerate(TROT_PAIRS):
+        for leg in legs:
+            out[leg] = pair if p == 1 else 1 - pair
+    return out
+
+
+def _mask_forces(forces, stance) -> ca.SX:
+    return ca.vertcat(*[forces[3 * i:3 * i + 3] * stance[i] for i in range(N_LEGS)])
+
+
+def build_actuate_function() -> ca.Function:
+    """``controller_actuate``: new MPC forces (if solved) -> stance torques, limits."""
+    mem = ca.SX.sym("mem", MEMORY.size)
+    aux = ca.SX.sym("aux", AUX.size)
+    u0 = ca.SX.sym("u0", 6)
+    solved = ca.SX.sym("solved")
+    par = ca.SX.sym("params", CTRL_PARAMS.size)
+    M, A, P = MEMORY.unpack(mem), AUX.unpack(aux), CTRL_PARAMS.unpack(par)
+    is_b = M["pair"] > 0.5
+    (fa, ha), (fb, hb) = TROT_PAIRS
+    new = ca.SX.zeros(3 * N_LEGS)
+    for leg, (src_a, src_b) in {fa: (0, None), ha: (1, None), fb: (None, 0), hb: (None, 1)}.items():
+        src = src_a if src_a is not None else src_b
+        f = u0[3 * src:3 * src + 3]
+        on = is_b if src_b is not None else 1 - is_b
+        new[3 * leg:3 * leg + 3] = on * f
+    forces = ca.if_else(solved > 0.5, new, M["forces"])
+    tau = A["tau_free"]
+    for i in range(N_LEGS):
+        Mi = ca.reshape(A["force_map"][9 * i:9 * i + 9], 3, 3).T
+        tau[3 * i:3 * i + 3] += A["stance"][i] * (Mi @ forces[3 * i:3 * i + 3])
+    tau = ca.fmin(ca.fmax(tau, -P["tau_max"]), P["tau_max"])
+    ticks = ca.if_else(solved > 0.5, 0, M["ticks_since_mpc"])
+    mem_next = ca.vertcat(mem[: MEMORY.slice("forces").start], forces, M["pair"], ticks,
+                          mem[MEMORY.slice("r_com").start:])
+    return ca.Function("controller_actuate", [mem, aux, u0, solved, par], [mem_next, tau],
+                       ["mem", "aux", "u0", "solved", "params"], ["mem_next", "tau"])
+
+
+@dataclass(frozen=True)
+class ControllerProblem:
+    """Description of the controller: config and robot; no side effects."""
+
+    cfg: ControllerConfig
+    robot: RobotDescription
+
+    @classmethod
+    def from_config(cls, cfg: ControllerConfig, robot: RobotDescription | None = None):
+        return cls(cfg=cfg, robot=robot or load_robot())
+
+
+class Controller:
+    """The built controller: CasADi functions, parameter vectors and the explicit memory.
+
+    ``step(sensors, command) -> tau`` runs one tick; ``mem`` is the whole controller state.
+    """
+
+    def __init__(self, problem: ControllerProblem) -> None:
+        cfg, robot = problem.cfg, problem.robot
+        self.problem = problem
+        self.sense = build_sense_function(robot, cfg.height)
+        self.actuate = build_actuate_function()
+        self.mpc = MpcSolver.build(MpcProblem.from_config(cfg.mpc))
+        self.params = ca.DM(controller_params(cfg, robot))
+        self.mpc_params = ca.DM(self.mpc.problem.params_vector(cfg.mpc, cfg.trunk_mass,
+                                                               robot.trunk_inertia_diag))
+        self.mem = ca.DM(initial_memory(cfg))
+        self.last_solve_s: float | None = None
+        self.last_estimate = np.zeros(ESTIMATE.size)
+        self.last_forces = np.zeros(3 * N_LEGS)
+        self.last_status = 0
+
+    def step(self, sensors: np.ndarray, command: np.ndarray) -> np.ndarray:
+        """One tick. sensors: (SENSORS.size,), command: (3,) -> tau (12,), N m."""
+        mem1, mpc_in, due, aux, est = self.sense(self.mem, ca.DM(sensors), ca.DM(command),
+                                                 self.params)
+        solved = 0.0
+        u0 = ca.DM.zeros(6)
+        self.last_solve_s = None
+        if float(due) > 0.5:
+            t0 = time.perf_counter()
+            u0, _, status = self.mpc.mpc_step(mpc_in, self.mpc_params)
+            self.last_solve_s = time.perf_counter() - t0
+            self.last_status = int(status)
+            solved = 1.0 if self.last_status == 0 else 0.0
+        self.mem, tau = self.actuate(mem1, aux, u0, solved, self.params)
+        self.last_estimate = est
+        return tau.full().ravel()
+
+    def memory(self) -> dict:
+        """The memory by name (copies), for logs."""
+        return MEMORY.unpack(self.mem.full().ravel())

@@ -1,0 +1,381 @@
+"""Condensed convex MPC of the trot's standing phase (paper Sec. III-A, eq. 5-9).
+
+Describe, then build: :class:`MpcProblem` is a frozen description (horizon l, step dt, QP
+solver) whose :meth:`MpcProblem.qp_function` returns the CasADi SX Function ``mpc_qp`` that maps
+``(mpc_input, mpc_params)`` (layouts ``MPC_INPUT``, ``MPC_PARAMS``) to the condensed QP;
+:meth:`MpcSolver.build` turns it into one MX Function ``mpc_step`` (``mpc_qp`` + the QP solver +
+a KKT check) that can be embedded in a bigger controller function or code-generated to C.
+
+Per solve, from the measured state X(0) and the command:
+
+* reference (k = 0..l): Theta_ref = [0, 0, psi_k] with psi_k = psi_0 + yaw_rate k dt;
+  omega_ref = [0, 0, yaw_rate]; v_ref = Rz(psi_k) [vx, vy, 0]; p_ref(0) = [x0, y0, z_g + z_ref]
+  with the ground height z_g = p0_z + mean(z of the current stance feet), p_ref(k+1) = p_ref(k)
+  + dt (v_ref(k) + v_ref(k+1)) / 2 (trapezoid, exact for constant yaw); G_ref = G(0, 0)
+  (G has weight 0).
+* contact schedule (step k covers [k dt, (k+1) dt)): stance pair j = 0 while k dt < t_switch,
+  else j = 1 + floor((k dt - t_switch) / t_stance); feet (world-fixed, relative to p0): j = 0 the
+  current pair r_cur, odd j the next pair r_next + v_W t_stance (j - 1), even j > 0 the current
+  pair r_cur + v_W t_stance j, with v_W = Rz(psi_0) [vx, vy, 0]. The moment arms of step k are
+  the feet minus (p_ref(k) - p0). t_switch is symbolic (``if_else``), l and dt are structural.
+* model: X(k+1) = A(k) X(k) + B(k) U(k) (eq. 2-4, exact ZOH of ``model.trunk``) at psi_k, with
+  mass m_r + m_pyl and the CoM offset r_com (eq. 1).
+* condensing (eq. 5-8) with time-varying A(k), B(k): X = A^p X(0) + B^p U, and the cost of
+  eq. 9, sum_{k=1..l} (X(k) - X_ref(k))^T Q (X(k) - X_ref(k)) + U^T R U with
+  Q = diag(q_theta, q_p, q_omega, q_v, 0) and R = r_force I. H = 2 (B^p' Q B^p + R) is formed by
+  a backward recursion (P_l = Q, P_m = Q + A(m)^T P_{m+1} A(m)) instead of the dense product, so
+  the expression graph stays O(l^2) small blocks.
+* constraints (eq. 9): 0 <= F_z <= F_zmax as simple bounds; |F_x| <= mu F_z and |F_y| <= mu F_z
+  as four linear rows per foot and step (8 l rows).
+
+``mpc_qp`` returns the QP in CasADi's conic form (minimise 1/2 U^T H U + g^T U) in newtons.
+``mpc_step`` solves it in kN (:data:`FORCE_SCALE`) for the solver's absolute tolerances and
+returns newtons.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from scalf_casadi.config import MpcConfig
+from scalf_casadi.conventions import GRAVITY
+from scalf_casadi.model.state import MPC_INPUT, MPC_PARAMS, TRUNK_INPUT, TRUNK_STATE
+from scalf_casadi.model.trunk import gravity_vector, rot_z, trunk_discrete
+
+FORCE_SCALE = 1000.0
+"""N per unit of the solver's decision variable (the QP is solved in kN)."""
+
+ROWS_PER_FOOT = 4
+"""Friction-pyramid rows per foot and step: +-F_x - mu F_z <= 0, +-F_y - mu F_z <= 0."""
+
+MIN_T_STANCE = 1e-3
+"""Lower clamp of t_stance in the contact schedule, s (keeps the division finite)."""
+
+#: KKT check of ``mpc_step`` in solver units (kN): primal violation, relative stationarity,
+#: relative complementarity. Loose against the solvers' own tolerances; it flags failures only.
+KKT_TOL = {"primal": 1e-6, "stationarity": 1e-6, "complementarity": 1e-6}
+
+STATUS_OK = 0
+STATUS_NOT_FINITE = 1
+STATUS_INFEASIBLE = 2
+STATUS_NOT_OPTIMAL = 3
+
+#: Conic plugins ``MpcSolver`` can build, with their options.
+SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
+    "daqp": {"error_on_fail": False},
+    "qpoases": {"error_on_fail": False, "printLevel": "none", "hessian_type": "posdef"},
+}
+
+
+def mpc_params_vector(mpc_cfg: MpcConfig, trunk_mass: float,
+                      inertia_diag: tuple[float, float, float] | np.ndarray) -> np.ndarray:
+    """Pack ``MPC_PARAMS`` from the config.
+
+    Args:
+        mpc_cfg: MPC section of the controller config (mu, fz_max, weights).
+        trunk_mass: trunk mass m_r without payload, kg.
+        inertia_diag: principal inertia of the trunk, kg m^2, B axes (3,).
+
+    Returns:
+        (MPC_PARAMS.size,) float vector.
+    """
+    w = mpc_cfg.weights
+    return MPC_PARAMS.pack({
+        "m_r": trunk_mass, "inertia": inertia_diag, "mu": mpc_cfg.mu, "fz_max": mpc_cfg.fz_max,
+        "q_theta": w.theta, "q_p": w.p, "q_omega": w.omega, "q_v": w.v, "r_force": w.force,
+    })
+
+
+@dataclass(frozen=True)
+class MpcProblem:
+    """Description of the condensed MPC (no side effects; see :class:`MpcSolver` to build it).
+
+    Attributes:
+        horizon: prediction horizon l, steps.
+        dt: prediction step, s.
+        solver: CasADi conic plugin, one of :data:`SOLVER_OPTIONS` (``daqp`` generates C).
+    """
+
+    horizon: int
+    dt: float
+    solver: str = "daqp"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.horizon, int) or self.horizon < 1:
+            raise ValueError(f"MpcProblem.horizon: expected an integer >= 1, got {self.horizon!r}")
+        if not self.dt > 0.0:
+            raise ValueError(f"MpcProblem.dt: expected > 0 s, got {self.dt!r}")
+        if self.solver not in SOLVER_OPTIONS:
+            raise ValueError(f"MpcProblem.solver: {self.solver!r} is not one of "
+                             f"{list(SOLVER_OPTIONS)}")
+
+    @classmethod
+    def from_config(cls, mpc_cfg: MpcConfig, solver: str = "daqp") -> MpcProblem:
+        """Problem of ``mpc_cfg`` (horizon and dt; weights and limits go to ``mpc_params``)."""
+        return cls(horizon=mpc_cfg.horizon, dt=mpc_cfg.dt, solver=solver)
+
+    params_vector = staticmethod(mpc_params_vector)
+
+    @property
+    def n_u(self) -> int:
+        """Number of QP variables, 6 l."""
+        return TRUNK_INPUT.size * self.horizon
+
+    @property
+    def n_con(self) -> int:
+        """Number of linear constraint rows, 8 l."""
+        return 2 * ROWS_PER_FOOT * self.horizon
+
+    # ----------------------------------------------------------------------------------------
+
+    def _prediction(self, mi, mp) -> dict:
+        """Reference trajectory, moment arms and discrete matrices (SX expressions)."""
+        l, dt = self.horizon, float(self.dt)
+        inp, par = MPC_INPUT.unpack(mi), MPC_PARAMS.unpack(mp)
+        x0 = inp["x0"]
+        p0 = TRUNK_STATE.get(x0, "p")
+        yaw0 = TRUNK_STATE.get(x0, "theta")[2]
+        vx, vy, yaw_rate = inp["command"][0], inp["command"][1], inp["command"][2]
+        v_H = ca.vertcat(vx, vy, 0)
+        r_cur, r_next = inp["r_cur"], inp["r_next"]
+        t_switch = inp["t_switch"]
+        t_stance = ca.fmax(inp["t_stance"], MIN_T_STANCE)
+        mass = par["m_r"] + inp["m_pyl"]
+        g_ref = gravity_vector(0.0, 0.0, GRAVITY)
+
+        ground_z = p0[2] + 0.5 * (r_cur[2] + r_cur[5])
+        yaw = [yaw0 + yaw_rate * (k * dt) for k in range(l + 1)]
+        v_ref = [ca.mtimes(rot_z(yaw[k]), v_H) for k in range(l + 1)]
+        p_ref = [ca.vertcat(p0[0], p0[1], ground_z + inp["z_ref"])]
+        for k in range(l):
+            p_ref.append(p_ref[k] + 0.5 * dt * (v_ref[k] + v_ref[k + 1]))
+        x_ref = [ca.vertcat(0, 0, yaw[k], p_ref[k], 0, 0, yaw_rate, v_ref[k], g_ref)
+                 for k in range(l + 1)]
+
+        v_W = ca.repmat(v_ref[0], 2, 1)
+        disc = trunk_discrete(dt)
+        arms, Ad, Bd = [], [], []
+        for k in range(l):
+            tau = k * dt
+            n = ca.floor((tau - t_switch) / t_stance)
+            foot_next = r_next + v_W * (t_stance * n)           # j = n + 1 odd
+            foot_cur = r_cur + v_W * (t_stance * (n + 1))       # j = n + 1 even
+            foot = ca.if_else(tau < t_switch, r_cur,
+                              ca.if_else(ca.fmod(n, 2) < 0.5, foot_next, foot_cur))
+            arm = foot - ca.repmat(p_ref[k] - p0, 2, 1)
+            a, b = disc(arm[0:3], arm[3:6], inp["r_com"], mass, par["inertia"], yaw[k])
+            arms.append(arm)
+            Ad.append(a)
+            Bd.append(b)
+        return dict(x0=x0, x_ref=x_ref, arms=arms, Ad=Ad, Bd=Bd, par=par)
+
+    def reference_function(self) -> ca.Function:
+        """SX Function ``mpc_reference`` (for logs and tests).
+
+        Inputs: ``mpc_input`` [MPC_INPUT.size], ``mpc_params`` [MPC_PARAMS.size].
+
+        Outputs:
+            x_ref: [15 x (l+1)] reference states X_ref(0..l), layout ``TRUNK_STATE`` per column.
+            arms: [6 x l] moment arms [r_f; r_h] of steps 0..l-1, m, W axes (foot minus the
+                reference trunk centre).
+        """
+        mi, mp = ca.SX.sym("mpc_input", MPC_INPUT.size), ca.SX.sym("mpc_params", MPC_PARAMS.size)
+        pr = self._prediction(mi, mp)
+        return ca.Function("mpc_reference", [mi, mp], [ca.horzcat(*pr["x_ref"]),
+                                                       ca.horzcat(*pr["arms"])],
+                           ["mpc_input", "mpc_params"], ["x_ref", "arms"])
+
+    def qp_function(self) -> ca.Function:
+        """The condensed QP of eq. 5-9 as the SX Function ``mpc_qp``.
+
+        Inputs:
+            mpc_input: [MPC_INPUT.size] layout ``MPC_INPUT``.
+            mpc_params: [MPC_PARAMS.size] layout ``MPC_PARAMS``.
+
+        Outputs (QP: minimise 1/2 U^T H U + g^T U s.t. lba <= A U <= uba, lbx <= U <= ubx, with
+        U = [F_f(0), F_h(0), ..., F_f(l-1), F_h(l-1)], N, W axes):
+            H: [6l x 6l] symmetric positive definite, 1/N^2.
+            g: [6l] 1/N.
+            A: [8l x 6l] friction-pyramid rows (dimensionless).
+            lba, uba: [8l] N (-inf and 0).
+            lbx, ubx: [6l] N (F_z in [0, fz_max], F_x and F_y free).
+        """
+        l = self.horizon
+        nx, nu = TRUNK_STATE.size, TRUNK_INPUT.size
+        mi, mp = ca.SX.sym("mpc_input", MPC_INPUT.size), ca.SX.sym("mpc_params", MPC_PARAMS.size)
+        pr = self._prediction(mi, mp)
+        par, Ad, Bd, x_ref = pr["par"], pr["Ad"], pr["Bd"], pr["x_ref"]
+
+        # Q = diag(q_theta, q_p, q_omega, q_v, 0): the G weights are structural zeros.
+        q = ca.vertcat(par["q_theta"], par["q_p"], par["q_omega"], par["q_v"], ca.SX(3, 1))
+        Q = ca.diag(q)
+
+        # Free response and its tracking error e(k) = A(k-1)..A(0) X(0) - X_ref(k), k = 1..l.
+        xf, err = pr["x0"], [None]
+        for k in range(l):
+            xf = ca.mtimes(Ad[k], xf)
+            err.append(xf - x_ref[k + 1])
+
+        # Gam[k][j] = A(k-1)..A(j+1) B(j): block (k, j) of B^p (eq. 8), k = 1..l, j < k.
+        gam = [[None] * l for _ in range(l + 1)]
+        for j in range(l):
+            gam[j + 1][j] = Bd[j]
+            for k in range(j + 1, l):
+                gam[k + 1][j] = ca.mtimes(Ad[k], gam[k][j])
+
+        # Backward recursions: P_m = sum_{k>=m} Phi(k,m)^T Q Phi(k,m), lam_m likewise for e.
+        P = [None] * (l + 1)
+        lam = [None] * (l + 1)
+        P[l], lam[l] = Q, ca.mtimes(Q, err[l])
+        for m in range(l - 1, 0, -1):
+            P[m] = Q + ca.mtimes([Ad[m].T, P[m + 1], Ad[m]])
+            lam[m] = ca.mtimes(Q, err[m]) + ca.mtimes(Ad[m].T, lam[m + 1])
+
+        # H_ij = sum_{k>j} Gam[k][i]^T Q Gam[k][j] = Gam[j+1][i]^T P_{j+1} B(j) for i <= j.
+        r_force = par["r_force"]
+        blocks = [[None] * l for _ in range(l)]
+        g_blocks = []
+        for j in range(l):
+            pb = ca.mtimes(P[j + 1], Bd[j])
+            for i in range(j + 1):
+                hij = 2.0 * ca.mtimes(gam[j + 1][i].T, pb)
+                if i == j:
+                    hij = 0.5 * (hij + hij.T) + 2.0 * r_force * ca.DM.eye(nu)
+                    blocks[j][j] = hij
+                else:
+                    blocks[i][j], blocks[j][i] = hij, hij.T
+            g_blocks.append(2.0 * ca.mtimes(Bd[j].T, lam[j + 1]))
+        H = ca.blockcat(blocks)
+        g = ca.vertcat(*g_blocks)
+
+        # Friction pyramid and force bounds.
+        mu, fz_max = par["mu"], par["fz_max"]
+        A = ca.SX(self.n_con, self.n_u)
+        row = 0
+        for k in range(l):
+            for foot in range(2):
+                c = nu * k + 3 * foot
+                for axis in (0, 1):
+                    for sign in (1.0, -1.0):
+                        A[row, c + axis] = sign
+                        A[row, c + 2] = -mu
+                        row += 1
+        lba = ca.DM.ones(self.n_con) * -ca.inf
+        uba = ca.DM.zeros(self.n_con)
+        lbx_step = ca.vertcat(-ca.inf, -ca.inf, 0.0, -ca.inf, -ca.inf, 0.0)
+        ubx_step = ca.vertcat(ca.inf, ca.inf, fz_max, ca.inf, ca.inf, fz_max)
+        lbx = ca.repmat(lbx_step, l, 1)
+        ubx = ca.repmat(ubx_step, l, 1)
+        lba, uba = ca.SX(lba), ca.SX(uba)
+        lbx, ubx = ca.SX(lbx), ca.SX(ubx)
+        return ca.Function("mpc_qp", [mi, mp], [H, g, A, lba, uba, lbx, ubx],
+                           ["mpc_input", "mpc_params"],
+                           ["H", "g", "A", "lba", "uba", "lbx", "ubx"])
+
+
+class MpcSolver:
+    """The built MPC: ``mpc_qp`` + a CasADi conic in one MX Function ``mpc_step``.
+
+    Build with :meth:`build`; then call :meth:`solve` (or embed :attr:`mpc_step`).
+
+    Attributes:
+        problem: the description it was built from.
+        qp: the SX Function ``mpc_qp`` (see :meth:`MpcProblem.qp_function`).
+        conic: the CasADi conic (QP in kN).
+        mpc_step: MX Function ``mpc_step(mpc_input, mpc_params) -> (u0[6], u_all[6l], status)``,
+            forces in N, W axes; status 0 = solved, 1 = non-finite solution, 2 = primal
+            infeasible, 3 = KKT conditions not met.
+    """
+
+    def __init__(self, problem: MpcProblem, qp: ca.Function, conic: ca.Function,
+                 mpc_step: ca.Function) -> None:
+        self.problem = problem
+        self.qp = qp
+        self.conic = conic
+        self.mpc_step = mpc_step
+
+    @classmethod
+    def build(cls, problem: MpcProblem, solver_options: dict[str, Any] | None = None
+              ) -> MpcSolver:
+        """Build ``mpc_qp``, the conic and ``mpc_step`` for ``problem``.
+
+        Args:
+            problem: the MPC description.
+            solver_options: options of the conic plugin, replacing :data:`SOLVER_OPTIONS`.
+
+        Returns:
+            The built solver.
+        """
+        qp = problem.qp_function()
+        opts = dict(SOLVER_OPTIONS[problem.solver] if solver_options is None else solver_options)
+        # Sparsity from the symbolic structure of mpc_qp, never from a numeric sample.
+        conic = ca.conic("mpc_conic", problem.solver,
+                         {"h": qp.sparsity_out("H"), "a": qp.sparsity_out("A")}, opts)
+
+        mi = ca.MX.sym("mpc_input", MPC_INPUT.size)
+        mp = ca.MX.sym("mpc_params", MPC_PARAMS.size)
+        H, g, A, lba, uba, lbx, ubx = qp(mi, mp)
+        s = FORCE_SCALE
+        Hs, gs = H * (s * s), g * s
+        lbas, ubas, lbxs, ubxs = lba / s, uba / s, lbx / s, ubx / s
+        sol = conic(h=Hs, g=gs, a=A, lba=lbas, uba=ubas, lbx=lbxs, ubx=ubxs)
+        x, lam_a, lam_x = sol["x"], sol["lam_a"], sol["lam_x"]
+        status = _kkt_status(Hs, gs, A, lbas, ubas, lbxs, ubxs, x, lam_a, lam_x)
+        u_all = x * s
+        u0 = u_all[0:TRUNK_INPUT.size]
+        mpc_step = ca.Function("mpc_step", [mi, mp], [u0, u_all, status],
+                               ["mpc_input", "mpc_params"], ["u0", "u_all", "status"])
+        return cls(problem, qp, conic, mpc_step)
+
+    def solve(self, mpc_input, mpc_params) -> tuple[np.ndarray, int]:
+        """Solve one MPC step.
+
+        Args:
+            mpc_input: (MPC_INPUT.size,) numpy array or DM, layout ``MPC_INPUT``.
+            mpc_params: (MPC_PARAMS.size,) numpy array or DM, layout ``MPC_PARAMS``.
+
+        Returns:
+            (u0, status): u0 (6,) = [F_f, F_h] of step 0, N, W axes; status as ``mpc_step``.
+        """
+        # Positional numpy/DM arguments: keyword numpy calls cost ~0.5 ms (TOOLCHAIN.md).
+        u0, _, status = self.mpc_step(mpc_input, mpc_params)
+        return u0.full().ravel(), int(status)
+
+    def solve_all(self, mpc_input, mpc_params) -> tuple[np.ndarray, int]:
+        """Like :meth:`solve` but returns the whole force sequence U, (6l,) N, W axes."""
+        _, u_all, status = self.mpc_step(mpc_input, mpc_params)
+        return u_all.full().ravel(), int(status)
+
+
+def _kkt_status(H, g, A, lba, uba, lbx, ubx, x, lam_a, lam_x):
+    """In-graph certificate of a QP solution (CasADi sign convention: lam < 0 at lower bounds).
+
+    Returns an MX scalar: 0 if finite, primal feasible and KKT-stationary/complementary within
+    :data:`KKT_TOL`, else 1 (non-finite), 2 (infeasible) or 3 (not optimal). Comparisons are
+    written so that NaN fails them.
+    """
+    big = 1e6
+    ax = ca.mtimes(A, x)
+    finite = ca.fabs(ca.sum1(x) + ca.sum1(lam_a) + ca.sum1(lam_x)) < 1e300
+    prim = ca.fmax(ca.mmax(ca.vertcat(lbx - x, x - ubx, lba - ax, ax - uba)), 0.0)
+    stat_res = ca.mtimes(H, x) + g + ca.mtimes(A.T, lam_a) + lam_x
+    scale = 1.0 + ca.norm_inf(g) + ca.norm_inf(ca.mtimes(H, x))
+    stat = ca.norm_inf(stat_res) / scale
+
+    def comp(lam, v, lo, hi):
+        lo_gap = ca.fmin(v - lo, big)
+        hi_gap = ca.fmin(hi - v, big)
+        return ca.fmax(ca.mmax(ca.fmax(-lam, 0) * lo_gap), ca.mmax(ca.fmax(lam, 0) * hi_gap))
+
+    compl = ca.fmax(comp(lam_x, x, lbx, ubx), comp(lam_a, ax, lba, uba)) / scale
+    tol = KKT_TOL
+    kkt_ok = ca.logic_and(stat < tol["stationarity"], compl < tol["complementarity"])
+    return ca.if_else(finite,
+                      ca.if_else(prim < tol["primal"],
+                                 ca.if_else(kkt_ok, STATUS_OK, STATUS_NOT_OPTIMAL),
+                                 STATUS_INFEASIBLE),
+                      STATUS_NOT_FINITE)

@@ -1,0 +1,59 @@
+"""Swing legs: landing point (eq. 10), foot trajectory (eq. 11), virtual-model control.
+
+All positions are in the heading frame H relative to the trunk centre.
+
+eq. 10   [x, y]_land = hip + T/4 v_d + K_v (v - v_d) + c_xy       (per leg, velocities of the hip)
+eq. 11   x_sw(k+1) = x_sw(k) + (x_land - x_sw(k)) / (T/2 - t) * dt   (same for y)
+         z_sw(t) = -H + r_foot + h_step sin(2 pi t / T)
+VMC      F_H = K_p (p_ref - p) + K_d (v_ref - v)     (a Cartesian spring-damper on the foot)
+
+Going beyond the paper, the hip velocities in eq. 10 include the yaw rate (so the feet land
+right while turning) and the swing height is taken above the *estimated* ground under the trunk
+rather than the nominal height (a trunk that sits low would otherwise drive its feet into the
+ground early).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+
+def landing_point(hip_H, v_H, v_d_H, yaw_rate, yaw_rate_d, period, k_v, c_xy) -> ca.SX:
+    """Landing point (2,) in H relative to the trunk centre, eq. 10.
+
+    Args:
+        hip_H: (3,) hip position relative to the trunk centre, H, m.
+        v_H, v_d_H: (3,) measured and desired trunk velocity, H, m/s.
+        yaw_rate, yaw_rate_d: measured and desired yaw rate, rad/s.
+        period: gait period T, s. k_v: (2,) gains, s. c_xy: (2,) CoM offset estimate, m.
+    """
+    ez = ca.vertcat(0, 0, 1)
+    v_hip = v_H + ca.cross(yaw_rate * ez, hip_H)
+    v_hip_d = v_d_H + ca.cross(yaw_rate_d * ez, hip_H)
+    return hip_H[0:2] + period / 4 * v_hip_d[0:2] + k_v * (v_hip[0:2] - v_hip_d[0:2]) + c_xy
+
+
+def swing_reference(xy_prev, xy_land, t_swing, period, dt, height, foot_radius, step_height):
+    """Next swing-foot reference, eq. 11.
+
+    Args:
+        xy_prev: (2,) previous reference, H relative to the trunk centre, m.
+        xy_land: (2,) landing point (eq. 10), m.
+        t_swing: time since lift-off, s. period: T, s. dt: controller tick, s.
+        height: trunk height above the ground, m. foot_radius, step_height: m.
+
+    Returns:
+        (p_ref (3,), v_ref (3,)) in H relative to the trunk centre, m and m/s.
+    """
+    remaining = ca.fmax(period / 2 - t_swing, dt)
+    xy_vel = (xy_land - xy_prev) / remaining
+    xy = xy_prev + xy_vel * dt
+    w = 2 * ca.pi / period
+    z = -height + foot_radius + step_height * ca.sin(w * t_swing)
+    z_vel = step_height * w * ca.cos(w * t_swing)
+    return ca.vertcat(xy, z), ca.vertcat(xy_vel, z_vel)
+
+
+def virtual_model_force(p_ref, v_ref, p, v, kp, kd) -> ca.SX:
+    """Cartesian spring-damper force (3,) on the foot, same axes as the inputs, N."""
+    return kp * (p_ref - p) + kd * (v_ref - v)

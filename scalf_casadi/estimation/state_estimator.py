@@ -1,0 +1,81 @@
+"""Trunk state estimation from the sensors only (IMU and leg kinematics).
+
+- Attitude: the IMU's orientation output (as delivered by an AHRS); angular velocity: the gyro.
+- Velocity: a complementary filter: the IMU specific force rotated to W plus gravity is integrated
+  (prediction) and pulled toward the mean stance-leg odometry velocity
+  ``v_leg = -R_WB (w_B x p_BF + J dq)`` (correction, gain ``velocity_gain``).
+- Height above the stance feet: ``-(R_WB p_BF)_z + foot radius`` averaged over stance legs,
+  blended with the integrated vertical velocity (gain ``height_gain``).
+- Horizontal position: integrated velocity (odometry; drifts, as on a real robot).
+All of it CasADi expressions: part of the controller graph, hence of the generated C.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from scalf_casadi.conventions import GRAVITY, N_LEGS
+from scalf_casadi.rotations import quat_to_rot, rot_to_rpy
+
+
+@dataclass(frozen=True)
+class TrunkEstimate:
+    """Estimated trunk state (CasADi expressions).
+
+    Attributes:
+        R_WB: (3, 3) orientation. rpy: (3,) roll, pitch, yaw, rad.
+        w_B: (3,) angular velocity, B axes, rad/s. w_W: the same in W axes.
+        p_W: (3,) trunk-centre position (x, y odometry; z = height above the stance feet), m.
+        v_W: (3,) trunk-centre velocity, W axes, m/s.
+        p_BF: (4, 3) foot-centre positions relative to the trunk centre, B axes, m.
+        J_B: list of 4 (3, 3) foot Jacobians d p_BF / d q_leg, B axes.
+        v_BF: (4, 3) foot velocities relative to the trunk, B axes, m/s.
+    """
+
+    R_WB: ca.SX
+    rpy: ca.SX
+    w_B: ca.SX
+    w_W: ca.SX
+    p_W: ca.SX
+    v_W: ca.SX
+    p_BF: ca.SX
+    J_B: list
+    v_BF: ca.SX
+
+
+def estimate_trunk(quat, gyro, acc, q, dq, stance, p_prev, v_prev, leg_kin: ca.Function,
+                   dt, velocity_gain, height_gain, foot_radius) -> TrunkEstimate:
+    """One estimator step.
+
+    Args:
+        quat, gyro, acc: IMU (4,), (3,) rad/s B, (3,) m/s^2 B.
+        q, dq: joint positions (12,) rad and velocities (12,) rad/s.
+        stance: (4,) 1 for legs standing by schedule.
+        p_prev, v_prev: (3,) previous position (m) and velocity (m/s), W.
+        leg_kin: Function q(12) -> (p_foot_B (12,), J (12, 3) stacked by leg).
+        dt: tick, s. velocity_gain, height_gain: filter gains, 1/s. foot_radius: m.
+    """
+    R = quat_to_rot(quat)
+    p_flat, J_stack = leg_kin(q)
+    p_BF = ca.reshape(p_flat, 3, N_LEGS).T
+    J_B = [J_stack[3 * i:3 * i + 3, :] for i in range(N_LEGS)]
+    v_BF = ca.vertcat(*[(J_B[i] @ dq[3 * i:3 * i + 3]).T for i in range(N_LEGS)])
+    n_st = ca.fmax(ca.sum1(stance), 1)
+    v_leg = ca.SX.zeros(3)
+    z_leg = 0
+    for i in range(N_LEGS):
+        p_i = p_BF[i, :].T
+        v_leg += stance[i] * (-(R @ (ca.cross(gyro, p_i) + v_BF[i, :].T)))
+        z_leg += stance[i] * (-(R @ p_i)[2] + foot_radius)
+    v_leg /= n_st
+    z_leg /= n_st
+    a_W = R @ acc + ca.vertcat(0, 0, -GRAVITY)
+    v_pred = v_prev + dt * a_W
+    v_new = v_pred + ca.fmin(velocity_gain * dt, 1) * (v_leg - v_pred)
+    z_pred = p_prev[2] + dt * v_new[2]
+    z_new = z_pred + ca.fmin(height_gain * dt, 1) * (z_leg - z_pred)
+    p_new = ca.vertcat(p_prev[0:2] + dt * v_new[0:2], z_new)
+    return TrunkEstimate(R_WB=R, rpy=rot_to_rpy(R), w_B=gyro, w_W=R @ gyro, p_W=p_new, v_W=v_new,
+                         p_BF=p_BF, J_B=J_B, v_BF=v_BF)

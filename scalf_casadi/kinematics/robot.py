@@ -1,0 +1,445 @@
+"""Robot description of Scalf-III read from its MJCF with Pinocchio (the MJCF is the only source).
+
+:func:`load_robot` builds the Pinocchio model of ``models/scalf3/scalf3.xml`` and reads from it, by
+name, everything the controller needs: trunk mass and inertia (Table 1: 300 kg, 1.36 x 0.57 m),
+leg masses (Table 1: 1 kg), the constant offsets of each leg chain (Table 1: links 0.045, 0.451 and
+0.405 m), the joint axes and ranges, and the foot-sphere radius. Nothing here is hard-coded.
+
+Each leg is the chain (B = trunk frame, conventions.py)::
+
+    p_foot_B = p_hip_B + R(a_hip, q_hip) (d_hip_thigh + R(a_thigh, q_thigh) (d_thigh_calf
+               + R(a_calf, q_calf) d_calf_foot))
+
+with ``R(a, q)`` the rotation by ``q`` about the unit axis ``a`` (expressed in the joint frame,
+which is parallel to its parent link's frame: the model is checked to have no fixed rotations in
+the legs). ``p_foot_B`` is the centre of the foot sphere (site ``<leg>_foot``).
+
+The numeric helpers (:meth:`RobotDescription.foot_positions_B`,
+:meth:`RobotDescription.foot_jacobians_B`) evaluate the legs with Pinocchio with the trunk at the
+identity pose (a fixed-base view: W = B); the CasADi expressions of the same chain are in
+:mod:`scalf_casadi.kinematics.leg` and are tested against these.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from scalf_casadi import config, conventions
+
+DEFAULT_MJCF = config.MODEL_DIR / "scalf3" / "scalf3.xml"
+"""The Scalf-III robot MJCF (no floor; ``scene.xml`` includes it)."""
+
+_ROOT_JOINT = "root"
+_TRUNK_BODY = "trunk"
+_ATOL_STRUCTURE = 1e-12
+
+
+def _readonly(a, dtype=float) -> np.ndarray:
+    out = np.array(a, dtype=dtype)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class RobotDescription:
+    """Numbers of the robot read from the MJCF, legs in ``conventions.LEGS`` order.
+
+    Equality and hash use the numeric fields (not the Pinocchio model), so two loads of the same
+    file compare equal. All arrays are read-only.
+
+    Attributes:
+        mjcf_path: the MJCF file the description was read from.
+        model: the Pinocchio model (floating base, free joint ``root``), not compared.
+        trunk_mass: trunk mass m_r, kg.
+        trunk_com_B: (3,) trunk centre of mass in B as written in the MJCF, m.
+        trunk_inertia: (3, 3) trunk inertia about its CoM, B axes, kg m^2.
+        trunk_inertia_diag: (3,) diagonal of ``trunk_inertia``, kg m^2.
+        leg_masses: (4,) mass of each leg (hip, thigh and calf links), kg.
+        total_mass: trunk plus legs, kg.
+        foot_radius: radius of the foot collision sphere, m.
+        torque_limits: (12,) actuator torque limit of each joint (MJCF ``ctrlrange``), N m.
+        hip_positions_B: (4, 3) position of each leg's first (hip ab/adduction) joint in B, m.
+        hip_to_thigh: (4, 3) thigh joint in the hip-joint frame, m (Table 1's 0.045 m link).
+        thigh_to_calf: (4, 3) calf (knee) joint in the thigh-joint frame, m (0.451 m link).
+        calf_to_foot: (4, 3) foot-sphere centre in the calf-joint frame, m (0.405 m link).
+        joint_axes: (4, 3, 3) unit axis ``[leg, joint, xyz]`` of each joint in its own frame.
+        joint_lower: (4, 3) lower joint limits, rad.
+        joint_upper: (4, 3) upper joint limits, rad.
+        q_index: (4, 3) index of each leg joint in Pinocchio's configuration vector.
+        v_index: (4, 3) index of each leg joint in Pinocchio's velocity vector.
+    """
+
+    mjcf_path: Path
+    model: pin.Model = field(repr=False)
+    trunk_mass: float
+    trunk_com_B: np.ndarray
+    trunk_inertia: np.ndarray
+    trunk_inertia_diag: np.ndarray
+    leg_masses: np.ndarray
+    total_mass: float
+    foot_radius: float
+    torque_limits: np.ndarray
+    hip_positions_B: np.ndarray
+    hip_to_thigh: np.ndarray
+    thigh_to_calf: np.ndarray
+    calf_to_foot: np.ndarray
+    joint_axes: np.ndarray
+    joint_lower: np.ndarray
+    joint_upper: np.ndarray
+    q_index: np.ndarray
+    v_index: np.ndarray
+    _data: pin.Data = field(repr=False)
+    _foot_frames: tuple[int, ...] = field(repr=False)
+
+    # ----------------------------------------------------------------------------------------
+    # equality and hash over the numbers only
+
+    def _key(self) -> tuple:
+        out = []
+        for f in dataclasses.fields(self):
+            if f.name in ("model", "_data", "mjcf_path"):
+                continue
+            v = getattr(self, f.name)
+            out.append(v.tobytes() if isinstance(v, np.ndarray) else v)
+        return tuple(out)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, RobotDescription):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    # ----------------------------------------------------------------------------------------
+
+    @property
+    def leg_mass(self) -> float:
+        """Mean mass of one leg, kg (Table 1, simulation column: 1 kg)."""
+        return float(np.mean(self.leg_masses))
+
+    @staticmethod
+    def leg_index(leg: int | str) -> int:
+        """Index 0..3 of a leg given as an index or a name of ``conventions.LEGS``."""
+        if isinstance(leg, str):
+            return conventions.LEGS.index(leg)
+        if not 0 <= int(leg) < conventions.N_LEGS:
+            raise IndexError(f"leg index {leg} is not in 0..{conventions.N_LEGS - 1}")
+        return int(leg)
+
+    def _q_full(self, q12) -> np.ndarray:
+        """Pinocchio configuration with the trunk at the identity pose and the given legs."""
+        q12 = np.asarray(q12, dtype=float).reshape(conventions.N_JOINTS)
+        q = pin.neutral(self.model)
+        q[self.q_index.reshape(-1)] = q12
+        return q
+
+    def foot_positions_B(self, q12) -> np.ndarray:
+        """Foot-sphere centres in B (Pinocchio, trunk at identity).
+
+        Args:
+            q12: (12,) joint angles, ``conventions.JOINT_NAMES`` order, rad.
+
+        Returns:
+            (4, 3) foot positions ``p_foot_B`` per leg, m.
+        """
+        pin.framesForwardKinematics(self.model, self._data, self._q_full(q12))
+        return np.array([self._data.oMf[f].translation for f in self._foot_frames])
+
+    def foot_jacobians_B(self, q12) -> np.ndarray:
+        """Leg Jacobians d p_foot_B / d q_leg (Pinocchio, trunk at identity).
+
+        Args:
+            q12: (12,) joint angles, ``conventions.JOINT_NAMES`` order, rad.
+
+        Returns:
+            (4, 3, 3) array ``J[leg]`` with rows x, y, z of the foot velocity in B (m/s) and
+            columns the leg's hip, thigh and calf joint rates (rad/s).
+        """
+        q = self._q_full(q12)
+        pin.computeJointJacobians(self.model, self._data, q)
+        pin.updateFramePlacements(self.model, self._data)
+        out = np.empty((conventions.N_LEGS, 3, 3))
+        for k, f in enumerate(self._foot_frames):
+            J = pin.getFrameJacobian(self.model, self._data, f, pin.LOCAL_WORLD_ALIGNED)
+            out[k] = J[:3, self.v_index[k]]
+        return out
+
+    def leg_ik(self, leg: int | str, p_foot_B) -> np.ndarray:
+        """Analytic inverse kinematics of one leg (numpy).
+
+        Valid for the Scalf-III topology, checked here: hip axis +-x, thigh and calf axes +-y.
+        There are up to four solutions: two for the hip (foot below or above the hip axis in the
+        plane rotated by the hip joint) times two knee branches. The knee branch is the one whose
+        angle lies in (or, if neither does, is nearest to the middle of) the calf joint range; the
+        hip branch is "foot below" unless only the "foot above" solution is within all joint
+        limits.
+
+        Args:
+            leg: leg index or name (``conventions.LEGS``).
+            p_foot_B: (3,) foot-sphere centre in B, m.
+
+        Returns:
+            (3,) joint angles ``[q_hip, q_thigh, q_calf]``, rad, in (-pi, pi].
+
+        Raises:
+            ValueError: the point is out of reach of the leg.
+            NotImplementedError: the leg is not of the hip-x / thigh-y / calf-y kind.
+        """
+        k = self.leg_index(leg)
+        below = self._leg_ik_branch(k, p_foot_B, below=True)
+        if self._within_limits(k, below):
+            return below
+        above = self._leg_ik_branch(k, p_foot_B, below=False)
+        return above if self._within_limits(k, above) else below
+
+    def _within_limits(self, k: int, q3: np.ndarray, tol: float = 1e-9) -> bool:
+        return bool(np.all(q3 >= self.joint_lower[k] - tol)
+                    and np.all(q3 <= self.joint_upper[k] + tol))
+
+    def _leg_ik_branch(self, k: int, p_foot_B, below: bool) -> np.ndarray:
+        """One hip branch of :meth:`leg_ik` (see there)."""
+        ax = self.joint_axes[k]
+        s0, s1, s2 = ax[0, 0], ax[1, 1], ax[2, 1]
+        if not (abs(abs(s0) - 1) < 1e-9 and abs(abs(s1) - 1) < 1e-9 and abs(abs(s2) - 1) < 1e-9):
+            raise NotImplementedError(f"leg_ik needs hip axis +-x, thigh/calf axes +-y; got {ax}")
+        d0, d1, d2 = self.hip_to_thigh[k], self.thigh_to_calf[k], self.calf_to_foot[k]
+        p = np.asarray(p_foot_B, dtype=float).reshape(3) - self.hip_positions_B[k]
+
+        # 1) Hip ab/adduction: in the hip-rotated frame the lateral (y) coordinate of the foot is
+        #    the constant w (rotations about y keep y); z' < 0 is the "foot below" branch.
+        w = d0[1] + d1[1] + d2[1]
+        r = np.hypot(p[1], p[2])
+        if r < abs(w):
+            raise ValueError(f"leg {conventions.LEGS[k]}: foot {p_foot_B} is closer to the hip "
+                             f"axis ({r:.4f} m) than the lateral offset {abs(w):.4f} m")
+        phi = np.arctan2(p[2], p[1])
+        alpha = np.arccos(np.clip(w / r, -1.0, 1.0))
+        th0 = phi + alpha if below else phi - alpha
+        c, s = np.cos(th0), np.sin(th0)
+        ph = np.array([p[0], c * p[1] + s * p[2], -s * p[1] + c * p[2]])  # Rx(th0)^T p
+
+        # 2) Planar 2R about y. With c = x + i z, a rotation by t about +y is c -> c exp(-i t).
+        v = complex(ph[0] - d0[0], ph[2] - d0[2])
+        l1, l2 = complex(d1[0], d1[2]), complex(d2[0], d2[2])
+        a1, a2 = abs(l1), abs(l2)
+        cos_t = (abs(v) ** 2 - a1 ** 2 - a2 ** 2) / (2 * a1 * a2)
+        if abs(cos_t) > 1 + 1e-12:
+            raise ValueError(f"leg {conventions.LEGS[k]}: foot {p_foot_B} is out of reach "
+                             f"(distance {abs(v):.4f} m, links {a1:.4f} + {a2:.4f} m)")
+        beta = np.arccos(np.clip(cos_t, -1.0, 1.0))
+        lo, hi = self.joint_lower[k, 2], self.joint_upper[k, 2]
+        candidates = []
+        for sign in (1.0, -1.0):
+            th2 = np.angle(l2) - np.angle(l1) - sign * beta
+            q2 = _wrap(th2 / s2)
+            inside = lo - 1e-9 <= q2 <= hi + 1e-9
+            candidates.append((not inside, abs(q2 - 0.5 * (lo + hi)), th2, q2))
+        _, _, th2, q2 = min(candidates)
+        u = l1 + l2 * np.exp(-1j * th2)
+        th1 = np.angle(u) - np.angle(v)
+        return np.array([_wrap(th0 / s0), _wrap(th1 / s1), q2])
+
+    def home_foot_positions_B(self, height: float) -> np.ndarray:
+        """Foot-sphere centres of the home stance, B, for a level trunk on flat ground.
+
+        Each foot is directly under its thigh joint (taken at zero ab/adduction), with the sphere
+        touching the ground: ``z = -(height - foot_radius)``.
+
+        Args:
+            height: trunk-centre height above the ground, m.
+
+        Returns:
+            (4, 3) foot positions, m.
+        """
+        out = self.hip_positions_B + self.hip_to_thigh
+        out = out.copy()
+        out[:, 2] = -(height - self.foot_radius)
+        return out
+
+    def home_joint_angles(self, height: float) -> np.ndarray:
+        """Joint angles of the home stance (see :meth:`home_foot_positions_B`), by IK.
+
+        Args:
+            height: trunk-centre height above the ground, m (0.70 m in ``scene.xml``).
+
+        Returns:
+            (12,) joint angles, ``conventions.JOINT_NAMES`` order, rad.
+        """
+        p = self.home_foot_positions_B(height)
+        return np.concatenate([self.leg_ik(k, p[k]) for k in range(conventions.N_LEGS)])
+
+
+def _wrap(a: float) -> float:
+    """Angle wrapped to (-pi, pi]."""
+    return float(-((-a + np.pi) % (2 * np.pi) - np.pi)) + 0.0  # + 0.0: no -0.0
+
+
+def _joint_id(model: pin.Model, name: str) -> int:
+    if not model.existJointName(name):
+        raise ValueError(f"the MJCF has no joint {name!r} (joints: {list(model.names)})")
+    return model.getJointId(name)
+
+
+def _frame_id(model: pin.Model, name: str, kind) -> int:
+    for i, f in enumerate(model.frames):
+        if f.name == name and f.type == kind:
+            return i
+    raise ValueError(f"the MJCF has no {kind} frame {name!r}")
+
+
+def _translation_checked(placement: pin.SE3, what: str) -> np.ndarray:
+    if not np.allclose(placement.rotation, np.eye(3), atol=_ATOL_STRUCTURE):
+        raise NotImplementedError(f"{what} has a fixed rotation; the leg chain assumes none")
+    return np.array(placement.translation)
+
+
+def _foot_radius(model: pin.Model, mjcf_path: Path, foot_frames: list[int]) -> float:
+    """Radius of the foot collision spheres (geoms named like the foot sites), all equal."""
+    geom = pin.buildGeomFromMJCF(model, str(mjcf_path), pin.GeometryType.COLLISION)
+    radii = []
+    for name, fid in zip(conventions.FOOT_NAMES, foot_frames):
+        obj = [o for o in geom.geometryObjects if o.name == name]
+        if len(obj) != 1 or not hasattr(obj[0].geometry, "radius"):
+            raise ValueError(f"the MJCF needs one collision sphere named {name!r}")
+        o = obj[0]
+        site = model.frames[fid]
+        if o.parentJoint != site.parentJoint or not np.allclose(
+                o.placement.translation, site.placement.translation, atol=_ATOL_STRUCTURE):
+            raise ValueError(f"foot sphere {name!r} is not centred on the site {name!r}")
+        radii.append(float(o.geometry.radius))
+    if max(radii) - min(radii) > _ATOL_STRUCTURE:
+        raise ValueError(f"foot spheres have different radii {radii}")
+    return radii[0]
+
+
+def _torque_limits(mjcf_path: Path) -> np.ndarray:
+    """Symmetric torque limit (12,) of the motor driving each joint, from the MJCF ``ctrlrange``
+    of the motor or of its default class (Pinocchio's parser does not read actuators)."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(mjcf_path).getroot()
+    class_range = {}
+    for d in root.iter("default"):
+        motor = d.find("motor")
+        if d.get("class") and motor is not None and motor.get("ctrlrange"):
+            class_range[d.get("class")] = motor.get("ctrlrange")
+    by_joint = {}
+    for motor in root.iter("motor"):
+        if motor.get("joint") is None:
+            continue
+        text = motor.get("ctrlrange") or class_range.get(motor.get("class", ""))
+        if text is None:
+            raise ValueError(f"{mjcf_path}: motor {motor.get('name')} has no ctrlrange")
+        lo, hi = (float(v) for v in text.split())
+        by_joint[motor.get("joint")] = min(-lo, hi)
+    missing = [j for j in conventions.JOINT_NAMES if j not in by_joint]
+    if missing:
+        raise ValueError(f"{mjcf_path}: no motor drives {missing}")
+    return np.array([by_joint[j] for j in conventions.JOINT_NAMES])
+
+
+def load_robot(mjcf_path: str | Path | None = None) -> RobotDescription:
+    """Build the Pinocchio model of the robot and read its description.
+
+    Args:
+        mjcf_path: MJCF file of the robot (no floor needed); default ``models/scalf3/scalf3.xml``.
+
+    Returns:
+        The :class:`RobotDescription`.
+
+    Raises:
+        ValueError: a joint, body or site named in ``conventions`` is missing.
+        NotImplementedError: a leg has fixed rotations or a non-revolute joint.
+    """
+    path = Path(mjcf_path) if mjcf_path is not None else DEFAULT_MJCF
+    model = pin.buildModelFromMJCF(str(path))
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+
+    root = _joint_id(model, _ROOT_JOINT)
+    trunk_frame = model.frames[_frame_id(model, _TRUNK_BODY, pin.FrameType.BODY)]
+    if trunk_frame.parentJoint != root:
+        raise ValueError("the trunk body must carry the free joint 'root'")
+    trunk = model.inertias[root]
+
+    L = conventions.N_LEGS
+    n = len(conventions.JOINTS_PER_LEG)
+    jids = [[_joint_id(model, name) for name in conventions.JOINT_NAMES[n * k:n * (k + 1)]]
+            for k in range(L)]
+    foot_frames = [_frame_id(model, n, pin.FrameType.OP_FRAME) for n in conventions.FOOT_NAMES]
+
+    hip = np.zeros((L, 3))
+    offsets = np.zeros((3, L, 3))  # hip->thigh, thigh->calf, calf->foot
+    axes = np.zeros((L, 3, 3))
+    leg_masses = np.zeros(L)
+    for k in range(L):
+        leg = conventions.LEGS[k]
+        chain = list(jids[k])
+        parents = [root] + chain[:2]
+        for j, (jid, parent) in enumerate(zip(chain, parents)):
+            name = model.names[jid]
+            if model.parents[jid] != parent:
+                raise ValueError(f"joint {name} is not a child of {model.names[parent]}")
+            if model.nqs[jid] != 1 or model.nvs[jid] != 1:
+                raise NotImplementedError(f"joint {name} is not a 1-DoF joint")
+            S = np.array(data.joints[jid].S).reshape(6)  # [linear; angular]
+            if np.linalg.norm(S[:3]) > _ATOL_STRUCTURE or abs(np.linalg.norm(S[3:]) - 1) > 1e-12:
+                raise NotImplementedError(f"joint {name} is not a revolute joint")
+            axes[k, j] = S[3:]
+            t = _translation_checked(model.jointPlacements[jid], f"joint {name}")
+            if j == 0:
+                hip[k] = t
+            else:
+                offsets[j - 1, k] = t
+        foot = model.frames[foot_frames[k]]
+        if foot.parentJoint != chain[2]:
+            raise ValueError(f"site {leg}_foot is not on the calf of leg {leg}")
+        offsets[2, k] = _translation_checked(foot.placement, f"site {leg}_foot")
+        # mass of every joint subtree of the leg (its links and anything fixed to them)
+        leg_joints = [i for i in range(1, model.njoints) if _is_in_subtree(model, i, chain[0])]
+        if set(leg_joints) != set(chain):
+            raise NotImplementedError(f"leg {leg} has joints beyond hip, thigh and calf")
+        leg_masses[k] = sum(model.inertias[i].mass for i in chain)
+
+    qi = [[model.idx_qs[j] for j in row] for row in jids]
+    lower = np.array(model.lowerPositionLimit)[qi]
+    upper = np.array(model.upperPositionLimit)[qi]
+    inertia = np.array(trunk.inertia)
+    total = sum(model.inertias[i].mass for i in range(1, model.njoints))
+    return RobotDescription(
+        mjcf_path=path.resolve(),
+        model=model,
+        trunk_mass=float(trunk.mass),
+        trunk_com_B=_readonly(trunk.lever),
+        trunk_inertia=_readonly(inertia),
+        trunk_inertia_diag=_readonly(np.diag(inertia)),
+        leg_masses=_readonly(leg_masses),
+        total_mass=float(total),
+        foot_radius=_foot_radius(model, path, foot_frames),
+        torque_limits=_readonly(_torque_limits(path)),
+        hip_positions_B=_readonly(hip),
+        hip_to_thigh=_readonly(offsets[0]),
+        thigh_to_calf=_readonly(offsets[1]),
+        calf_to_foot=_readonly(offsets[2]),
+        joint_axes=_readonly(axes),
+        joint_lower=_readonly(lower),
+        joint_upper=_readonly(upper),
+        q_index=_readonly(qi, dtype=int),
+        v_index=_readonly([[model.idx_vs[j] for j in row] for row in jids], dtype=int),
+        _data=data,
+        _foot_frames=tuple(foot_frames),
+    )
+
+
+def _is_in_subtree(model: pin.Model, joint: int, root: int) -> bool:
+    while joint != 0:
+        if joint == root:
+            return True
+        joint = model.parents[joint]
+    return False

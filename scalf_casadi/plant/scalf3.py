@@ -1,0 +1,139 @@
+"""MuJoCo plant of Scalf-III: model assembly, the sensor frame, and ground truth for metrics.
+
+The controller sees only :meth:`Scalf3Plant.sensors` (layout ``signals.SENSORS``); everything
+under :meth:`Scalf3Plant.truth` is for metrics and plots. MuJoCo indices are looked up by name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from scalf_casadi.config import MODEL_DIR, PlantConfig
+from scalf_casadi.conventions import ACTUATOR_NAMES, FOOT_NAMES, JOINT_NAMES, LEGS
+from scalf_casadi.signals import SENSORS
+
+_SENSOR_BLOCKS = {
+    "quat": ["imu_quat"],
+    "gyro": ["imu_gyro"],
+    "acc": ["imu_acc"],
+    "q": [f"{j[:-6]}_q" for j in JOINT_NAMES],
+    "dq": [f"{j[:-6]}_dq" for j in JOINT_NAMES],
+    "tau": [f"{j[:-6]}_tau" for j in JOINT_NAMES],
+}
+
+
+def scene_path(scene: str) -> Path:
+    """Absolute path of a scene given relative to ``models/`` or absolute."""
+    p = Path(scene)
+    return p if p.is_absolute() else MODEL_DIR / p
+
+
+@dataclass
+class Truth:
+    """Ground truth of one instant (metrics and plots only).
+
+    Attributes:
+        rpy: (3,) roll, pitch, yaw of B in W, rad.
+        p_W: (3,) trunk-centre position, W, m.
+        v_H: (3,) trunk-centre velocity in the heading frame, m/s.
+        yaw_rate: yaw rate, rad/s.
+        height: trunk-centre height above the floor, m.
+        fz: (4,) vertical contact force on each foot, N.
+    """
+
+    rpy: np.ndarray
+    p_W: np.ndarray
+    v_H: np.ndarray
+    yaw_rate: float
+    height: float
+    fz: np.ndarray
+
+
+class Scalf3Plant:
+    """The simulated robot. ``step(tau)`` advances one physics step with joint torques ``tau``."""
+
+    def __init__(self, cfg: PlantConfig) -> None:
+        self.cfg = cfg
+        self.model = mujoco.MjModel.from_xml_path(str(scene_path(cfg.scene)))
+        m = self.model
+        m.opt.timestep = cfg.timestep
+        self.trunk_id = m.body("trunk").id
+        m.body_mass[self.trunk_id] = cfg.trunk_mass
+        m.body_ipos[self.trunk_id] = np.asarray(cfg.com_offset)
+        self.foot_geoms = np.array([m.geom(name).id for name in FOOT_NAMES])
+        self.floor_geom = m.geom("floor").id
+        self.trunk_geom = m.geom("trunk").id
+        for g in [*self.foot_geoms, self.floor_geom]:
+            m.geom_friction[g, 0] = cfg.friction
+        self.actuator_ids = np.array([m.actuator(name).id for name in ACTUATOR_NAMES])
+        self.ctrl_range = m.actuator_ctrlrange[self.actuator_ids].copy()
+        idx = np.empty(SENSORS.size, dtype=int)
+        for block, names in _SENSOR_BLOCKS.items():
+            adrs = []
+            for name in names:
+                s = m.sensor(name)
+                adrs += list(range(s.adr[0], s.adr[0] + s.dim[0]))
+            idx[SENSORS.slice(block)] = adrs
+        self._sensor_index = idx
+        self.data = mujoco.MjData(m)
+        self.reset()
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def reset(self) -> None:
+        """Put the robot in the ``home`` keyframe, at rest."""
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
+        mujoco.mj_forward(self.model, self.data)
+
+    def sensors(self) -> np.ndarray:
+        """The sensor frame (layout ``SENSORS``), what a real robot would deliver."""
+        return self.data.sensordata[self._sensor_index]
+
+    def step(self, tau: np.ndarray) -> None:
+        """Apply joint torques (12, N m, order of ``conventions.JOINT_NAMES``) for one step."""
+        self.data.ctrl[self.actuator_ids] = tau
+        mujoco.mj_step(self.model, self.data)
+
+    def foot_forces_z(self) -> np.ndarray:
+        """Vertical contact force on each foot (4,), N (world z; flat floor)."""
+        d = self.data
+        fz = np.zeros(len(LEGS))
+        wrench = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            for leg, g in enumerate(self.foot_geoms):
+                if c.geom1 == g or c.geom2 == g:
+                    mujoco.mj_contactForce(self.model, d, i, wrench)
+                    f_W = c.frame.reshape(3, 3).T @ wrench[:3]
+                    fz[leg] += abs(f_W[2])
+        return fz
+
+    def trunk_touches_floor(self) -> bool:
+        d = self.data
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if self.trunk_geom in (c.geom1, c.geom2):
+                return True
+        return False
+
+    def truth(self) -> Truth:
+        """Ground truth now (not for the controller)."""
+        d = self.data
+        w, x, y, z = d.qpos[3:7]
+        roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+        pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+        yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        c, s = np.cos(yaw), np.sin(yaw)
+        v_W = d.qvel[0:3]
+        v_H = np.array([c * v_W[0] + s * v_W[1], -s * v_W[0] + c * v_W[1], v_W[2]])
+        # qvel[3:6] is the angular velocity in the body frame; yaw rate is its world z component.
+        R = d.xmat[self.trunk_id].reshape(3, 3)
+        w_W = R @ d.qvel[3:6]
+        return Truth(rpy=np.array([roll, pitch, yaw]), p_W=d.qpos[0:3].copy(), v_H=v_H,
+                     yaw_rate=float(w_W[2]), height=float(d.qpos[2]), fz=self.foot_forces_z())

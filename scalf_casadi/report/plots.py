@@ -1,0 +1,168 @@
+"""PNG plots of one run from its :class:`~scalf_casadi.sim.log.RunLog` (matplotlib, Agg canvas).
+
+One figure per file, each titled, axes labelled with units:
+
+=================  ============================================================================
+file               content
+=================  ============================================================================
+attitude.png       truth roll and pitch, deg
+velocity.png       truth vx, vy (heading frame H) and yaw rate, each with the applied command
+height.png         truth trunk-centre height with the nominal height, m
+forces.png         per leg: truth vertical contact force (solid), commanded f_z in W (dashed), N
+overview.png       the four above stacked on one time axis
+=================  ============================================================================
+
+Long logs are decimated to at most :data:`MAX_POINTS` samples per line (a 20 s run at 1 kHz plots
+in well under 3 s). The figures are built with :class:`matplotlib.figure.Figure` on an Agg canvas,
+so no pyplot state and no display are involved.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from scalf_casadi.conventions import LEGS
+from scalf_casadi.sim.log import RunLog
+
+MAX_POINTS = 4000
+"""Most samples drawn per line."""
+DPI = 110
+PLOT_FILES = ("attitude.png", "velocity.png", "height.png", "forces.png", "overview.png")
+"""The files :func:`plot_run` writes."""
+
+_LEG_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
+
+
+class _Series:
+    """Decimated view of the log's channels."""
+
+    def __init__(self, log: RunLog) -> None:
+        n = log.n
+        self.step = max(1, int(np.ceil(n / MAX_POINTS))) if n else 1
+        self._log = log
+        self.t = self["t"]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._log[name][:: self.step]
+
+
+def _new_figure(rows: int, height_per_row: float = 2.2, cols: int = 1) -> tuple[Figure, np.ndarray]:
+    fig = Figure(figsize=(9.0, 0.8 + height_per_row * rows), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, cols, sharex=True, squeeze=False)
+    return fig, axes.ravel()
+
+
+def _attitude(ax, s: _Series) -> None:
+    rpy = np.degrees(s["truth_rpy"])
+    ax.plot(s.t, rpy[:, 0], label="roll", lw=0.9)
+    ax.plot(s.t, rpy[:, 1], label="pitch", lw=0.9)
+    ax.set_ylabel("angle [deg]")
+    ax.set_title("Trunk roll and pitch (truth)")
+    ax.legend(loc="upper right", fontsize="small")
+
+
+def _velocity_axis(ax, s: _Series, i: int, label: str, unit: str) -> None:
+    ax.plot(s.t, s["truth_v_H"][:, i] if i < 2 else s["truth_yaw_rate"], lw=0.9,
+            label=f"{label} (truth)")
+    ax.plot(s.t, s["command"][:, i], "k--", lw=1.0, label=f"{label} command")
+    ax.set_ylabel(f"{label} [{unit}]")
+    ax.legend(loc="upper right", fontsize="small")
+
+
+def _height(ax, s: _Series, nominal: float | None) -> None:
+    ax.plot(s.t, s["truth_height"], lw=0.9, label="height (truth)")
+    if nominal is not None and np.isfinite(nominal):
+        ax.axhline(nominal, color="k", ls="--", lw=1.0, label=f"nominal {nominal:.3f} m")
+    ax.set_ylabel("height [m]")
+    ax.set_title("Trunk-centre height above the floor")
+    ax.legend(loc="upper right", fontsize="small")
+
+
+def _forces(ax, s: _Series, leg: int, commanded: bool = True) -> None:
+    c = _LEG_COLOURS[leg]
+    ax.plot(s.t, s["truth_fz"][:, leg], color=c, lw=0.8, label=f"{LEGS[leg]} truth")
+    if commanded:
+        ax.plot(s.t, s["force_cmd_W"][:, leg, 2], color=c, ls="--", lw=0.8,
+                label=f"{LEGS[leg]} command")
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    fig.savefig(path)
+    return path
+
+
+def plot_run(log: RunLog, out_dir: Path, name: str | None = None) -> list[Path]:
+    """Write the PNGs of :data:`PLOT_FILES` into ``out_dir``.
+
+    Args:
+        log: the run's log.
+        out_dir: destination folder (created if missing).
+        name: scenario name for the titles.
+
+    Returns:
+        The paths written.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    s = _Series(log)
+    nominal = log.meta.get("nominal_height")
+    nominal = float(nominal) if nominal is not None else None
+    prefix = f"{name}: " if name else ""
+    written = []
+
+    fig, (ax,) = _new_figure(1, 3.0)
+    _attitude(ax, s)
+    ax.set_xlabel("time [s]")
+    fig.suptitle(f"{prefix}attitude")
+    written.append(_save(fig, out_dir / "attitude.png"))
+
+    fig, axes = _new_figure(3)
+    for i, (label, unit) in enumerate([("vx", "m/s"), ("vy", "m/s"), ("yaw rate", "rad/s")]):
+        _velocity_axis(axes[i], s, i, label, unit)
+    axes[0].set_title("Trunk velocity in the heading frame H (truth) and command")
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(f"{prefix}velocity")
+    written.append(_save(fig, out_dir / "velocity.png"))
+
+    fig, (ax,) = _new_figure(1, 3.0)
+    _height(ax, s, nominal)
+    ax.set_xlabel("time [s]")
+    fig.suptitle(f"{prefix}height")
+    written.append(_save(fig, out_dir / "height.png"))
+
+    fig, axes = _new_figure(2, 2.4, cols=2)
+    for leg, ax in enumerate(axes):
+        _forces(ax, s, leg)
+        ax.set_title(f"{LEGS[leg]} foot")
+        ax.set_ylabel("f_z [N]")
+        ax.legend(loc="upper right", fontsize="small")
+    for ax in axes[2:]:
+        ax.set_xlabel("time [s]")
+    fig.suptitle(f"{prefix}vertical foot forces: truth (solid), commanded in W (dashed)")
+    written.append(_save(fig, out_dir / "forces.png"))
+
+    fig, axes = _new_figure(5, 1.9)
+    _attitude(axes[0], s)
+    _velocity_axis(axes[1], s, 0, "vx", "m/s")
+    axes[1].plot(s.t, s["truth_v_H"][:, 1], lw=0.9, label="vy (truth)")
+    axes[1].plot(s.t, s["command"][:, 1], "k:", lw=1.0, label="vy command")
+    axes[1].set_ylabel("velocity [m/s]")
+    axes[1].legend(loc="upper right", fontsize="small", ncol=2)
+    axes[1].set_title("Velocity (H) and command")
+    _velocity_axis(axes[2], s, 2, "yaw rate", "rad/s")
+    axes[2].set_title("Yaw rate and command")
+    _height(axes[3], s, nominal)
+    for leg in range(len(LEGS)):
+        _forces(axes[4], s, leg, commanded=False)
+    axes[4].set_ylabel("f_z [N]")
+    axes[4].set_title("Vertical foot forces (truth)")
+    axes[4].legend(loc="upper right", fontsize="small", ncol=4)
+    axes[4].set_xlabel("time [s]")
+    fig.suptitle(f"{prefix}overview")
+    written.append(_save(fig, out_dir / "overview.png"))
+    return written

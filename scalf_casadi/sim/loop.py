@@ -1,0 +1,120 @@
+"""The closed loop: plant (MuJoCo) and controller (CasADi functions) at fixed rates.
+
+Rates (see README): the plant steps at ``plant.timestep`` (1 ms), the controller ticks at
+``controller.rate_hz`` (1 kHz, one plant step per tick by default) and solves the MPC every
+``controller.mpc.decimation`` ticks (100 Hz) and at every touchdown. The controller reads the
+sensor frame only; ground truth goes to the log for metrics and plots.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from scalf_casadi.config import ScenarioConfig
+from scalf_casadi.control.controller import ESTIMATE, Controller, ControllerProblem
+from scalf_casadi.plant.scalf3 import Scalf3Plant
+from scalf_casadi.sim.log import RunLog
+
+FALL_HEIGHT_M = 0.35
+"""A trunk centre below this height counts as a fall, m."""
+FALL_TILT_RAD = np.deg2rad(45.0)
+"""A roll or pitch beyond this counts as a fall, rad."""
+
+
+class SimulationError(RuntimeError):
+    """A run that stopped on an exception; ``log`` holds what was recorded until then."""
+
+    def __init__(self, message: str, log: RunLog) -> None:
+        super().__init__(message)
+        self.log = log
+
+
+def applied_command(cfg: ScenarioConfig, t: float) -> np.ndarray:
+    """The operator's command at time ``t``: zero while standing, then ramped to the target."""
+    t_trot = t - cfg.controller.gait.stand_time
+    if t_trot <= 0:
+        return np.zeros(3)
+    ramp = cfg.command.ramp_time
+    scale = 1.0 if ramp <= 0 else min(1.0, t_trot / ramp)
+    return scale * np.asarray(cfg.command.velocity)
+
+
+def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
+    """Run one scenario and return its log (``log.meta['fell']`` tells whether it fell).
+
+    Raises:
+        SimulationError: on an unexpected exception, carrying the partial log.
+    """
+    plant = Scalf3Plant(cfg.plant)
+    controller = Controller(ControllerProblem.from_config(cfg.controller))
+    substeps = round(1.0 / cfg.controller.rate_hz / cfg.plant.timestep)
+    dt_ctrl = substeps * cfg.plant.timestep
+    n_ticks = int(round(cfg.duration / dt_ctrl))
+    log = RunLog(capacity=n_ticks)
+    log.meta.update(nominal_height=cfg.controller.height, fell=False, fall_time_s=float("nan"),
+                    completed=False, reason="running", scenario=cfg.name)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n_ticks, unit="tick", desc=cfg.name, mininterval=0.5)
+    wall0 = time.perf_counter()
+    est_slice = {k: ESTIMATE.slice(k) for k in ("rpy", "v_H", "height", "stance")}
+    D = log.data
+    try:
+        for k in range(n_ticks):
+            t = plant.time
+            command = applied_command(cfg, t)
+            sensors = plant.sensors()
+            c0 = time.perf_counter()
+            tau = controller.step(sensors, command)
+            c1 = time.perf_counter()
+            for _ in range(substeps):
+                plant.step(tau)
+            c2 = time.perf_counter()
+            truth = plant.truth()
+            i = log.row()
+            est = controller.last_estimate.full().ravel()
+            D["t"][i] = plant.time
+            D["truth_rpy"][i] = truth.rpy
+            D["truth_p_W"][i] = truth.p_W
+            D["truth_v_H"][i] = truth.v_H
+            D["truth_yaw_rate"][i] = truth.yaw_rate
+            D["truth_height"][i] = truth.height
+            D["truth_fz"][i] = truth.fz
+            D["est_rpy"][i] = est[est_slice["rpy"]]
+            D["est_v_H"][i] = est[est_slice["v_H"]]
+            D["est_height"][i] = est[est_slice["height"]][0]
+            D["stance"][i] = est[est_slice["stance"]]
+            D["command"][i] = command
+            D["force_cmd_W"][i] = controller.memory()["forces"].reshape(4, 3)
+            D["tau"][i] = tau
+            D["tick_us"][i] = (c1 - c0) * 1e6
+            D["plant_us"][i] = (c2 - c1) * 1e6 / substeps
+            if controller.last_solve_s is not None:
+                log.solves["mpc_t"].append(t)
+                log.solves["mpc_solve_us"].append(controller.last_solve_s * 1e6)
+            log.commit()
+            if bar is not None and k % 200 == 0:
+                bar.update(200 if k else 1)
+            if (truth.height < FALL_HEIGHT_M or abs(truth.rpy[0]) > FALL_TILT_RAD
+                    or abs(truth.rpy[1]) > FALL_TILT_RAD or plant.trunk_touches_floor()):
+                log.meta.update(fell=True, fall_time_s=plant.time)
+                break
+    except KeyboardInterrupt:
+        log.meta.update(reason="interrupted")
+        raise SimulationError("interrupted", _finish(log, plant, wall0, bar)) from None
+    except Exception as e:  # keep the partial log (issue: a run that fails loses nothing)
+        log.meta.update(reason=f"{type(e).__name__}: {e}")
+        raise SimulationError(str(e), _finish(log, plant, wall0, bar)) from e
+    log.meta.update(completed=True, reason="fell" if log.meta["fell"] else "duration reached")
+    return _finish(log, plant, wall0, bar)
+
+
+def _finish(log: RunLog, plant: Scalf3Plant, wall0: float, bar) -> RunLog:
+    if bar is not None:
+        bar.close()
+    log.meta.update(sim_time_s=plant.time, wall_time_s=time.perf_counter() - wall0)
+    return log

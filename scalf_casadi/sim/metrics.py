@@ -1,0 +1,177 @@
+"""Scalar figures of one run, computed from its :class:`~scalf_casadi.sim.log.RunLog`.
+
+Every figure is a plain ``float`` (or a list of floats, or a bool) so the result goes straight to
+``metrics.json``. A statistic over an empty window (a run shorter than the window start, or a run
+that fell before it) is NaN, and :func:`metrics_json` writes NaN as JSON ``null``.
+
+Windows (start times, s; each window runs to the end of the log). The first second holds the
+stand and the first steps; the command ramps in over ``command.ramp_time`` (1 s by default) after
+the trot starts, so velocity tracking is judged from 2 s on:
+
+* :data:`ATTITUDE_WINDOW_S` roll and pitch (truth),
+* :data:`HEIGHT_WINDOW_S` trunk height (truth),
+* :data:`VELOCITY_WINDOW_S` planar velocity and yaw rate (truth against the applied command),
+* :data:`ESTIMATION_WINDOW_S` estimate against truth.
+
+Timings (``mpc_solve_us``, ``controller_tick_us``, ``plant_step_us``) cover the whole run and are
+given as median and 99th percentile (linear interpolation), microseconds of wall time.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scalf_casadi.config import ScenarioConfig
+from scalf_casadi.sim.log import RunLog
+
+ATTITUDE_WINDOW_S = 1.0
+"""Roll and pitch statistics use ticks with ``t >= 1 s``."""
+HEIGHT_WINDOW_S = 1.0
+"""Height statistics use ticks with ``t >= 1 s``."""
+VELOCITY_WINDOW_S = 2.0
+"""Velocity and yaw-rate tracking use ticks with ``t >= 2 s`` (after the command ramp)."""
+ESTIMATION_WINDOW_S = 1.0
+"""Estimation errors use ticks with ``t >= 1 s``."""
+
+NAN = float("nan")
+
+
+def _rms(x: np.ndarray, axis: int | None = None) -> Any:
+    """Root mean square along ``axis``; NaN for an empty array."""
+    if x.size == 0:
+        return NAN if axis is None else [NAN] * int(x.shape[1])
+    return np.sqrt(np.mean(np.square(x), axis=axis))
+
+
+def _mean(x: np.ndarray, axis: int | None = None) -> Any:
+    if x.size == 0:
+        return NAN if axis is None else [NAN] * int(x.shape[1])
+    return np.mean(x, axis=axis)
+
+
+def _max_abs(x: np.ndarray) -> float:
+    return float(np.max(np.abs(x))) if x.size else NAN
+
+
+def _timing(x: np.ndarray) -> dict[str, float]:
+    """Median and 99th percentile of the measured (finite) samples, us."""
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return {"median": NAN, "p99": NAN}
+    return {"median": float(np.median(x)), "p99": float(np.percentile(x, 99.0))}
+
+
+def _floats(v: Any) -> Any:
+    """numpy scalars and arrays as plain floats and lists."""
+    if isinstance(v, np.ndarray):
+        return [float(a) for a in v.ravel()]
+    if isinstance(v, (list, tuple)):
+        return [float(a) for a in v]
+    return float(v)
+
+
+def _meta_float(meta: dict, key: str, default: float = NAN) -> float:
+    v = meta.get(key, default)
+    try:
+        return float(v) if v is not None else NAN
+    except (TypeError, ValueError):
+        return NAN
+
+
+def compute_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
+    """The figures of one run.
+
+    Args:
+        log: the run's log (``log.n`` valid ticks; channels and meta as in ``sim/log.py``).
+        cfg: the run's resolved configuration (for its name and the nominal-height fallback).
+
+    Returns:
+        A JSON-ready dict: ``scenario``, ``fell``, ``fall_time_s``, ``completed``, ``sim_time_s``,
+        ``wall_time_s``, ``real_time_factor`` (sim / wall), ``roll_deg`` and ``pitch_deg``
+        ({rms, max_abs}, deg), ``height_m`` ({mean, nominal, max_abs_error}, m),
+        ``velocity_mps`` ({mean: [vx, vy], rms_error: [ex, ey]}, heading frame H, m/s),
+        ``yaw_rate_radps`` ({mean, command}, rad/s), ``mpc_solve_us``, ``controller_tick_us``
+        and ``plant_step_us`` ({median, p99}, us), ``estimation_error``
+        ({velocity_rms_mps: [ex, ey], height_rms_m}). NaN where a window is empty.
+    """
+    meta = log.meta
+    t = log["t"]
+
+    def window(start: float) -> np.ndarray:
+        return t >= start
+
+    # Run outcome.
+    sim_time = _meta_float(meta, "sim_time_s", float(t[-1]) if t.size else NAN)
+    wall_time = _meta_float(meta, "wall_time_s")
+    rtf = sim_time / wall_time if wall_time > 0.0 else NAN
+    nominal = _meta_float(meta, "nominal_height", cfg.controller.height)
+
+    # Attitude (truth), degrees.
+    w = window(ATTITUDE_WINDOW_S)
+    rpy_deg = np.degrees(log["truth_rpy"][w])
+    roll, pitch = rpy_deg[:, 0], rpy_deg[:, 1]
+
+    # Height (truth).
+    w = window(HEIGHT_WINDOW_S)
+    h = log["truth_height"][w]
+
+    # Velocity and yaw-rate tracking (truth against the applied command).
+    w = window(VELOCITY_WINDOW_S)
+    v_xy = log["truth_v_H"][w][:, :2]
+    cmd = log["command"][w]
+    yaw_rate = log["truth_yaw_rate"][w]
+
+    # Estimation error.
+    w = window(ESTIMATION_WINDOW_S)
+    ev_xy = log["est_v_H"][w][:, :2] - log["truth_v_H"][w][:, :2]
+    eh = log["est_height"][w] - log["truth_height"][w]
+
+    return {
+        "scenario": cfg.name,
+        "fell": bool(meta.get("fell", False)),
+        "fall_time_s": _meta_float(meta, "fall_time_s"),
+        "completed": bool(meta.get("completed", False)),
+        "sim_time_s": sim_time,
+        "wall_time_s": wall_time,
+        "real_time_factor": float(rtf),
+        "roll_deg": {"rms": _floats(_rms(roll)), "max_abs": _max_abs(roll)},
+        "pitch_deg": {"rms": _floats(_rms(pitch)), "max_abs": _max_abs(pitch)},
+        "height_m": {"mean": _floats(_mean(h)), "nominal": nominal,
+                     "max_abs_error": _max_abs(h - nominal)},
+        "velocity_mps": {"mean": _floats(_mean(v_xy, axis=0)),
+                         "rms_error": _floats(_rms(v_xy - cmd[:, :2], axis=0))},
+        "yaw_rate_radps": {"mean": _floats(_mean(yaw_rate)),
+                           "command": _floats(_mean(cmd[:, 2]))},
+        "mpc_solve_us": _timing(log["mpc_solve_us"]),
+        "controller_tick_us": _timing(log["tick_us"]),
+        "plant_step_us": _timing(log["plant_us"]),
+        "estimation_error": {"velocity_rms_mps": _floats(_rms(ev_xy, axis=0)),
+                             "height_rms_m": _floats(_rms(eh))},
+    }
+
+
+def nan_to_none(v: Any) -> Any:
+    """Copy of a metrics dict with NaN and inf replaced by ``None`` (JSON ``null``)."""
+    if isinstance(v, dict):
+        return {k: nan_to_none(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [nan_to_none(x) for x in v]
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def metrics_json(metrics: dict) -> str:
+    """Strict JSON text of :func:`compute_metrics`' result (NaN and inf as ``null``)."""
+    return json.dumps(nan_to_none(metrics), indent=2, allow_nan=False) + "\n"
+
+
+def write_metrics(metrics: dict, path: Path) -> None:
+    """Write :func:`metrics_json` to ``path``."""
+    Path(path).write_text(metrics_json(metrics))

@@ -1,0 +1,181 @@
+"""MuJoCo, Pinocchio and the CasADi leg kinematics agree on the Scalf-III MJCF.
+
+The same file ``models/scalf3/scalf3.xml`` is loaded by both engines; masses, centres of mass and
+inertias of every body, foot positions and foot Jacobians must agree to 1e-9 at random joint
+angles (trunk at the identity pose, so B = W), and the CasADi ``leg_kinematics`` function must
+agree with Pinocchio to 1e-9.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from scalf_casadi import config, conventions
+from scalf_casadi.kinematics.leg import leg_kinematics_function
+from scalf_casadi.kinematics.robot import DEFAULT_MJCF, RobotDescription, load_robot
+
+N_SAMPLES = 25
+TOL = 1e-9
+HOME_HEIGHT = 0.70  # trunk-centre height of the 'home' keyframe, m (README)
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotDescription:
+    return load_robot()
+
+
+@pytest.fixture(scope="module")
+def mj_model() -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_path(str(DEFAULT_MJCF))
+
+
+@pytest.fixture(scope="module")
+def samples(robot) -> np.ndarray:
+    """(N_SAMPLES, 12) joint angles drawn uniformly inside the joint ranges."""
+    rng = np.random.default_rng(20240611)
+    lo, hi = robot.joint_lower.reshape(-1), robot.joint_upper.reshape(-1)
+    return rng.uniform(lo, hi, size=(N_SAMPLES, conventions.N_JOINTS))
+
+
+def _mj_set_legs(m: mujoco.MjModel, d: mujoco.MjData, q12: np.ndarray) -> None:
+    """Trunk at the identity pose, leg joints by name, then kinematics (no dynamics)."""
+    root = m.joint("root")
+    d.qpos[:] = m.qpos0
+    d.qpos[m.jnt_qposadr[root.id]:m.jnt_qposadr[root.id] + 7] = [0, 0, 0, 1, 0, 0, 0]
+    for name, q in zip(conventions.JOINT_NAMES, q12):
+        d.qpos[m.jnt_qposadr[m.joint(name).id]] = q
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+
+
+def test_description_read_from_mjcf(robot):
+    # Table 1 (simulation column) and the README's choices, read back from the model
+    assert robot.trunk_mass == pytest.approx(300.0, abs=1e-12)
+    assert_allclose(robot.leg_masses, 1.0, atol=1e-12)
+    assert robot.total_mass == pytest.approx(304.0, abs=1e-12)
+    assert_allclose(np.abs(robot.hip_to_thigh[:, 1]), 0.045, atol=1e-12)
+    assert_allclose(-robot.thigh_to_calf[:, 2], 0.451, atol=1e-12)
+    assert_allclose(-robot.calf_to_foot[:, 2], 0.405, atol=1e-12)
+    # legs by name: left legs at +y, front legs at +x
+    sx = np.array([1 if leg[0] == "F" else -1 for leg in conventions.LEGS])
+    sy = np.array([1 if leg[1] == "L" else -1 for leg in conventions.LEGS])
+    assert np.all(np.sign(robot.hip_positions_B[:, 0]) == sx)
+    assert np.all(np.sign(robot.hip_positions_B[:, 1]) == sy)
+    assert robot.foot_radius == pytest.approx(0.03, abs=1e-12)
+    assert robot == load_robot() and hash(robot) == hash(load_robot())
+    with pytest.raises(ValueError):
+        robot.hip_positions_B[0, 0] = 1.0  # read-only
+
+
+def test_masses_and_inertias_agree(robot, mj_model):
+    m, pm = mj_model, robot.model
+    total = 0.0
+    for b in range(1, m.nbody):
+        name = m.body(b).name
+        fid = pm.getFrameId(name)
+        joint = pm.frames[fid].parentJoint
+        assert pm.frames[fid].type.name == "BODY" and pm.names[joint] != "universe"
+        inertia = pm.inertias[joint]
+        assert inertia.mass == pytest.approx(m.body_mass[b], abs=TOL), name
+        assert_allclose(inertia.lever, m.body_ipos[b], atol=TOL, err_msg=name)
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, m.body_iquat[b])
+        R = R.reshape(3, 3)
+        assert_allclose(inertia.inertia, R @ np.diag(m.body_inertia[b]) @ R.T, atol=TOL,
+                        err_msg=name)
+        total += m.body_mass[b]
+    assert sum(pm.inertias[j].mass for j in range(1, pm.njoints)) == pytest.approx(total, abs=TOL)
+    assert robot.total_mass == pytest.approx(total, abs=TOL)
+    assert robot.trunk_mass == pytest.approx(m.body_mass[m.body("trunk").id], abs=TOL)
+    assert_allclose(robot.trunk_inertia_diag, m.body_inertia[m.body("trunk").id], atol=TOL)
+
+
+def test_joint_ranges_agree(robot, mj_model):
+    for k, name in enumerate(conventions.JOINT_NAMES):
+        rng = mj_model.jnt_range[mj_model.joint(name).id]
+        assert robot.joint_lower.reshape(-1)[k] == pytest.approx(rng[0], abs=TOL)
+        assert robot.joint_upper.reshape(-1)[k] == pytest.approx(rng[1], abs=TOL)
+
+
+def test_foot_positions_and_jacobians_agree_with_mujoco(robot, mj_model, samples):
+    m = mj_model
+    d = mujoco.MjData(m)
+    jacp = np.zeros((3, m.nv))
+    worst_p = worst_J = 0.0
+    for q12 in samples:
+        _mj_set_legs(m, d, q12)
+        p_pin = robot.foot_positions_B(q12)
+        J_pin = robot.foot_jacobians_B(q12)
+        for k, foot in enumerate(conventions.FOOT_NAMES):
+            site = m.site(foot).id
+            mujoco.mj_jacSite(m, d, jacp, None, site)
+            cols = [m.jnt_dofadr[m.joint(n).id] for n in conventions.JOINT_NAMES[3 * k:3 * k + 3]]
+            worst_p = max(worst_p, np.abs(d.site_xpos[site] - p_pin[k]).max())
+            worst_J = max(worst_J, np.abs(jacp[:, cols] - J_pin[k]).max())
+            # the foot does not move with the other legs' joints
+            others = [m.jnt_dofadr[m.joint(n).id] for n in conventions.JOINT_NAMES
+                      if not n.startswith(conventions.LEGS[k] + "_")]
+            assert np.abs(jacp[:, others]).max() == 0.0
+    assert worst_p < TOL, worst_p
+    assert worst_J < TOL, worst_J
+
+
+def test_casadi_leg_kinematics_agrees_with_pinocchio(robot, samples):
+    f = leg_kinematics_function(robot)
+    assert f.name() == "leg_kinematics"
+    assert f.name_in() == ["q"] and f.name_out() == ["p_foot_B", "J_foot_B"]
+    assert f.size_out(0) == (12, 1) and f.size_out(1) == (12, 3)
+    assert f.is_a("SXFunction")
+    for q12 in samples:
+        p, J = f(q12)
+        assert_allclose(np.array(p).reshape(4, 3), robot.foot_positions_B(q12), rtol=0, atol=TOL)
+        assert_allclose(np.array(J).reshape(4, 3, 3), robot.foot_jacobians_B(q12), rtol=0,
+                        atol=TOL)
+
+
+def test_casadi_jacobian_matches_finite_differences(robot, samples):
+    f = leg_kinematics_function(robot)
+    h = 1e-6
+    for q12 in samples[:5]:
+        _, J = f(q12)
+        J = np.array(J)
+        for j in range(conventions.N_JOINTS):
+            dq = np.zeros(conventions.N_JOINTS)
+            dq[j] = h
+            dp = (np.array(f(q12 + dq)[0]) - np.array(f(q12 - dq)[0])).ravel() / (2 * h)
+            leg = j // 3
+            assert_allclose(dp[3 * leg:3 * leg + 3], J[3 * leg:3 * leg + 3, j % 3], atol=1e-8)
+            mask = np.ones(12, bool)
+            mask[3 * leg:3 * leg + 3] = False
+            assert np.abs(dp[mask]).max() == 0.0
+
+
+def test_leg_ik_round_trip(robot, samples):
+    for q12 in samples:
+        p = robot.foot_positions_B(q12)
+        for k in range(conventions.N_LEGS):
+            q_ik = robot.leg_ik(conventions.LEGS[k], p[k])
+            assert_allclose(robot.foot_positions_B(np.tile(q_ik, 4))[k], p[k], atol=1e-12)
+            # below the hip axis the solution inside the joint ranges is unique
+            below = (p[k] - robot.hip_positions_B[k])[2] < -0.1
+            if below:
+                assert_allclose(q_ik, q12[3 * k:3 * k + 3], atol=1e-9)
+    with pytest.raises(ValueError):
+        robot.leg_ik("FL", robot.hip_positions_B[0] + [0.0, 0.0, -2.0])
+
+
+def test_home_pose(robot):
+    q = robot.home_joint_angles(HOME_HEIGHT)
+    p = robot.foot_positions_B(q)
+    assert_allclose(p[:, :2], (robot.hip_positions_B + robot.hip_to_thigh)[:, :2], atol=1e-12)
+    assert_allclose(p[:, 2], -(HOME_HEIGHT - robot.foot_radius), atol=1e-12)
+    assert np.all(q >= robot.joint_lower.reshape(-1)) and np.all(q <= robot.joint_upper.reshape(-1))
+    # the scene's 'home' keyframe is this stance (written with 3-4 decimals)
+    m = mujoco.MjModel.from_xml_path(str(config.MODEL_DIR / "scalf3" / "scene.xml"))
+    key = m.key("home")
+    assert key.qpos[2] == pytest.approx(HOME_HEIGHT, abs=1e-12)
+    q_key = [key.qpos[m.jnt_qposadr[m.joint(n).id]] for n in conventions.JOINT_NAMES]
+    assert_allclose(q_key, q, atol=5e-4)
