@@ -3,7 +3,9 @@
 - Attitude: the IMU's orientation output (as delivered by an AHRS); angular velocity: the gyro.
 - Velocity: a complementary filter: the IMU specific force rotated to W plus gravity is integrated
   (prediction) and pulled toward the mean stance-leg odometry velocity
-  ``v_leg = -R_WB (w_B x p_BF + J dq)`` (correction, gain ``velocity_gain``).
+  ``v_leg = -R_WB (w_B x p_BF + J dq) + w_calf_W x (r e_z)`` (correction, gain
+  ``velocity_gain``); the last term removes the rolling of the foot sphere, whose centre moves at
+  ``r * w_calf`` over a stationary contact point (0.02 m/s of bias at 0.5 m/s without it).
 - Height above the stance feet: ``-(R_WB p_BF)_z + foot radius`` averaged over stance legs,
   blended with the integrated vertical velocity (gain ``height_gain``).
 - Horizontal position: integrated velocity (odometry; drifts, as on a real robot).
@@ -54,11 +56,11 @@ def estimate_trunk(quat, gyro, acc, q, dq, stance, p_prev, v_prev, leg_kin: ca.F
         q, dq: joint positions (12,) rad and velocities (12,) rad/s.
         stance: (4,) 1 for legs standing by schedule.
         p_prev, v_prev: (3,) previous position (m) and velocity (m/s), W.
-        leg_kin: Function q(12) -> (p_foot_B (12,), J (12, 3) stacked by leg).
+        leg_kin: Function q(12) -> (p_foot_B (12,), J (12, 3), Jw (12, 3)) stacked by leg.
         dt: tick, s. velocity_gain, height_gain: filter gains, 1/s. foot_radius: m.
     """
     R = quat_to_rot(quat)
-    p_flat, J_stack = leg_kin(q)
+    p_flat, J_stack, Jw_stack = leg_kin(q)
     p_BF = ca.reshape(p_flat, 3, N_LEGS).T
     J_B = [J_stack[3 * i:3 * i + 3, :] for i in range(N_LEGS)]
     v_BF = ca.vertcat(*[(J_B[i] @ dq[3 * i:3 * i + 3]).T for i in range(N_LEGS)])
@@ -67,7 +69,9 @@ def estimate_trunk(quat, gyro, acc, q, dq, stance, p_prev, v_prev, leg_kin: ca.F
     z_leg = 0
     for i in range(N_LEGS):
         p_i = p_BF[i, :].T
-        v_leg += stance[i] * (-(R @ (ca.cross(gyro, p_i) + v_BF[i, :].T)))
+        w_calf_W = R @ (gyro + Jw_stack[3 * i:3 * i + 3, :] @ dq[3 * i:3 * i + 3])
+        roll_W = ca.cross(w_calf_W, ca.vertcat(0, 0, foot_radius))
+        v_leg += stance[i] * (-(R @ (ca.cross(gyro, p_i) + v_BF[i, :].T)) + roll_W)
         z_leg += stance[i] * (-(R @ p_i)[2] + foot_radius)
     v_leg /= n_st
     z_leg /= n_st

@@ -72,16 +72,25 @@ def _foot_position(robot: RobotDescription, leg: int, q3: ca.SX) -> ca.SX:
     return p_hip + ca.mtimes(R0, d01 + ca.mtimes(R1, d12 + ca.mtimes(R2, d2f)))
 
 
-def _leg_expressions(robot: RobotDescription, q: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """Stacked foot positions (12x1) and Jacobians (12x3) for the 12 joint angles ``q``."""
+def _calf_angular_jacobian(robot: RobotDescription, leg: int, q3: ca.SX) -> ca.SX:
+    """Angular Jacobian (3x3 SX) of the calf relative to the trunk, B axes: w = Jw dq."""
+    ax = robot.joint_axes[leg]
+    R0 = _rotation(ax[0], q3[0])
+    R01 = ca.mtimes(R0, _rotation(ax[1], q3[1]))
+    return ca.horzcat(ca.DM(ax[0]), ca.mtimes(R0, ca.DM(ax[1])), ca.mtimes(R01, ca.DM(ax[2])))
+
+
+def _leg_expressions(robot: RobotDescription, q: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Stacked foot positions (12x1), Jacobians (12x3) and calf angular Jacobians (12x3)."""
     n = len(conventions.JOINTS_PER_LEG)
-    ps, Js = [], []
+    ps, Js, Jws = [], [], []
     for k in range(conventions.N_LEGS):
         q3 = q[n * k:n * (k + 1)]
         p = _foot_position(robot, k, q3)
         ps.append(p)
         Js.append(ca.jacobian(p, q3))
-    return ca.vertcat(*ps), ca.vertcat(*Js)
+        Jws.append(_calf_angular_jacobian(robot, k, q3))
+    return ca.vertcat(*ps), ca.vertcat(*Js), ca.vertcat(*Jws)
 
 
 def leg_kinematics_function(robot: RobotDescription) -> ca.Function:
@@ -97,13 +106,16 @@ def leg_kinematics_function(robot: RobotDescription) -> ca.Function:
             ``J_foot_B[3*leg + i, j] = d p_foot_B[3*leg + i] / d q[3*leg + j]`` (rows x, y, z in
             B; columns the leg's hip, thigh, calf joint), m/rad. The Jacobian with respect to
             another leg's joints is zero and not stored.
+        Jw_calf_B (12x3): the calf's angular Jacobians relative to the trunk, same stacking,
+            B axes, 1 (the foot sphere rolls with the calf: leg odometry needs it).
 
     Args:
         robot: the robot description (numbers from the MJCF).
     """
     q = ca.SX.sym("q", conventions.N_JOINTS)
-    p, J = _leg_expressions(robot, q)
-    return ca.Function("leg_kinematics", [q], [p, J], ["q"], ["p_foot_B", "J_foot_B"])
+    p, J, Jw = _leg_expressions(robot, q)
+    return ca.Function("leg_kinematics", [q], [p, J, Jw], ["q"],
+                       ["p_foot_B", "J_foot_B", "Jw_calf_B"])
 
 
 def _inv3_spd(A: ca.SX) -> ca.SX:

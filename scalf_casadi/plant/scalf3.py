@@ -64,6 +64,9 @@ class Scalf3Plant:
         self.trunk_id = m.body("trunk").id
         m.body_mass[self.trunk_id] = cfg.trunk_mass
         m.body_ipos[self.trunk_id] = np.asarray(cfg.com_offset)
+        # The compiler marked the trunk's inertial frame as coincident with the body frame
+        # (ipos = 0) and MuJoCo then skips ipos: clear the flag or the offset is ignored.
+        m.body_sameframe[self.trunk_id] = 0
         self.foot_geoms = np.array([m.geom(name).id for name in FOOT_NAMES])
         self.floor_geom = m.geom("floor").id
         self.trunk_geom = m.geom("trunk").id
