@@ -95,7 +95,7 @@ class MpcWeights:
                                              ge=0.0)
     v: tuple[float, float, float] = spec((1e3, 1e3, 1e3), "linear velocity weight (W), s^2/m^2",
                                          length=3, ge=0.0)
-    force: float = spec(3e-6, "weight of every contact-force component, 1/N^2", gt=0.0)
+    force: float = spec(3e-5, "weight of every contact-force component, 1/N^2", gt=0.0)
 
 
 @dataclass(frozen=True)
@@ -127,7 +127,7 @@ class GaitConfig:
 class SwingConfig:
     """Foothold (eq. 10) and swing-foot virtual-model control."""
 
-    k_v: tuple[float, float] = spec((0.08, 0.08), "velocity-error gains k_x, k_y of eq. 10, s",
+    k_v: tuple[float, float] = spec((0.2, 0.2), "velocity-error gains k_x, k_y of eq. 10, s",
                                     length=2, ge=0.0, le=1.0)
     kp: tuple[float, float, float] = spec((3000.0, 3000.0, 3000.0),
                                           "virtual spring of the swing foot (H), N/m", length=3,

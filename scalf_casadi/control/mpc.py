@@ -236,7 +236,13 @@ class MpcProblem:
             lam[m] = ca.mtimes(Q, err[m]) + ca.mtimes(Ad[m].T, lam[m + 1])
 
         # H_ij = sum_{k>j} Gam[k][i]^T Q Gam[k][j] = Gam[j+1][i]^T P_{j+1} B(j) for i <= j.
+        # The force term is r |U - U_nom|^2 with U_nom the static support (m g / 2 on each foot)
+        # rather than eq. 9's r |U|^2: the absolute penalty makes the trunk sag unless r is tiny,
+        # and a tiny r lets the QP chatter between friction-cone corners from one solve to the next.
         r_force = par["r_force"]
+        mass = par["m_r"] + MPC_INPUT.get(mi, "m_pyl")
+        half_weight = 0.5 * mass * GRAVITY
+        u_nom = ca.vertcat(0, 0, half_weight, 0, 0, half_weight)
         blocks = [[None] * l for _ in range(l)]
         g_blocks = []
         for j in range(l):
@@ -248,7 +254,7 @@ class MpcProblem:
                     blocks[j][j] = hij
                 else:
                     blocks[i][j], blocks[j][i] = hij, hij.T
-            g_blocks.append(2.0 * ca.mtimes(Bd[j].T, lam[j + 1]))
+            g_blocks.append(2.0 * ca.mtimes(Bd[j].T, lam[j + 1]) - 2.0 * r_force * u_nom)
         H = ca.blockcat(blocks)
         g = ca.vertcat(*g_blocks)
 

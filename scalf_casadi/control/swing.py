@@ -33,6 +33,14 @@ def landing_point(hip_H, v_H, v_d_H, yaw_rate, yaw_rate_d, period, k_v, c_xy) ->
     return hip_H[0:2] + period / 4 * v_hip_d[0:2] + k_v * (v_hip[0:2] - v_hip_d[0:2]) + c_xy
 
 
+MIN_REMAINING_S = 0.05
+"""Floor of the remaining swing time in eq. 11, s: near touchdown the recursion's gain
+1 / (T/2 - t) goes to infinity, and a landing point that still moves (it follows the measured
+velocity, eq. 10) would make the reference jump; below 50 ms it converges exponentially."""
+MAX_FOOT_SPEED = 4.0
+"""Bound of the reference's horizontal speed (damping feed-forward), m/s."""
+
+
 def swing_reference(xy_prev, xy_land, t_swing, period, dt, height, foot_radius, step_height):
     """Next swing-foot reference, eq. 11.
 
@@ -45,9 +53,10 @@ def swing_reference(xy_prev, xy_land, t_swing, period, dt, height, foot_radius, 
     Returns:
         (p_ref (3,), v_ref (3,)) in H relative to the trunk centre, m and m/s.
     """
-    remaining = ca.fmax(period / 2 - t_swing, dt)
+    remaining = ca.fmax(period / 2 - t_swing, MIN_REMAINING_S)
     xy_vel = (xy_land - xy_prev) / remaining
     xy = xy_prev + xy_vel * dt
+    xy_vel = ca.fmin(ca.fmax(xy_vel, -MAX_FOOT_SPEED), MAX_FOOT_SPEED)
     w = 2 * ca.pi / period
     z = -height + foot_radius + step_height * ca.sin(w * t_swing)
     z_vel = step_height * w * ca.cos(w * t_swing)
