@@ -159,7 +159,7 @@ def contact_forces_from_torques(robot: RobotDescription,
         raise ValueError(f"damping must be >= 0, got {damping}")
     q = ca.SX.sym("q", conventions.N_JOINTS)
     tau = ca.SX.sym("tau", conventions.N_JOINTS)
-    _, J = _leg_expressions(robot, q)
+    _, J, _ = _leg_expressions(robot, q)
     n = len(conventions.JOINTS_PER_LEG)
     forces = []
     for k in range(conventions.N_LEGS):

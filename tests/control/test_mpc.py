@@ -174,7 +174,9 @@ def test_condensing_matches_dense_numpy(daqp):
         qbar = np.diag(np.tile(q, l))
         e0 = ap @ inp["x0"] - x_ref[:, 1:].T.ravel()
         h_ref = 2.0 * (bp.T @ qbar @ bp + par["r_force"][0] * np.eye(6 * l))
-        g_ref = 2.0 * bp.T @ qbar @ e0
+        # force term r |U - U_nom|^2 around the static support m g / 2 per foot
+        u_nom = np.tile([0.0, 0.0, 0.5 * mass * GRAVITY] * 2, l)
+        g_ref = 2.0 * bp.T @ qbar @ e0 - 2.0 * par["r_force"][0] * u_nom
         h, g, *_ = _qp_numpy(daqp, mi)
         assert_allclose(h, h_ref, rtol=1e-10, atol=1e-10 * np.abs(h_ref).max())
         assert_allclose(g, g_ref, rtol=1e-10, atol=1e-10 * np.abs(g_ref).max())

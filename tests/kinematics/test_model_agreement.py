@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 import pytest
 from numpy.testing import assert_allclose
 
@@ -126,11 +127,11 @@ def test_foot_positions_and_jacobians_agree_with_mujoco(robot, mj_model, samples
 def test_casadi_leg_kinematics_agrees_with_pinocchio(robot, samples):
     f = leg_kinematics_function(robot)
     assert f.name() == "leg_kinematics"
-    assert f.name_in() == ["q"] and f.name_out() == ["p_foot_B", "J_foot_B"]
-    assert f.size_out(0) == (12, 1) and f.size_out(1) == (12, 3)
+    assert f.name_in() == ["q"] and f.name_out() == ["p_foot_B", "J_foot_B", "Jw_calf_B"]
+    assert f.size_out(0) == (12, 1) and f.size_out(1) == (12, 3) and f.size_out(2) == (12, 3)
     assert f.is_a("SXFunction")
     for q12 in samples:
-        p, J = f(q12)
+        p, J, _ = f(q12)
         assert_allclose(np.array(p).reshape(4, 3), robot.foot_positions_B(q12), rtol=0, atol=TOL)
         assert_allclose(np.array(J).reshape(4, 3, 3), robot.foot_jacobians_B(q12), rtol=0,
                         atol=TOL)
@@ -140,7 +141,7 @@ def test_casadi_jacobian_matches_finite_differences(robot, samples):
     f = leg_kinematics_function(robot)
     h = 1e-6
     for q12 in samples[:5]:
-        _, J = f(q12)
+        _, J, _ = f(q12)
         J = np.array(J)
         for j in range(conventions.N_JOINTS):
             dq = np.zeros(conventions.N_JOINTS)
@@ -151,6 +152,22 @@ def test_casadi_jacobian_matches_finite_differences(robot, samples):
             mask = np.ones(12, bool)
             mask[3 * leg:3 * leg + 3] = False
             assert np.abs(dp[mask]).max() == 0.0
+
+
+def test_casadi_calf_angular_jacobian_agrees_with_pinocchio(robot, samples):
+    """Jw_calf_B (used by leg odometry to remove foot rolling) equals Pinocchio's angular
+    Jacobian of the calf body, trunk at identity (B = W)."""
+    f = leg_kinematics_function(robot)
+    model, data = robot.model, robot.model.createData()
+    calf_frames = [model.getFrameId(f"{leg}_calf") for leg in conventions.LEGS]
+    for q12 in samples:
+        Jw = np.array(f(q12)[2])
+        q = robot._q_full(q12)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        for k, fid in enumerate(calf_frames):
+            J6 = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+            assert_allclose(Jw[3 * k:3 * k + 3], J6[3:6, robot.v_index[k]], rtol=0, atol=TOL)
 
 
 def test_leg_ik_round_trip(robot, samples):
