@@ -17,11 +17,13 @@ only logic outside them is "call ``mpc_step`` if ``due``".
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from scalf_casadi.codegen.build import CompilerNotFound, VmFunction, load_functions
 from scalf_casadi.config import ControllerConfig
 from scalf_casadi.control.gait import trot_phase
 from scalf_casadi.control.mpc import MpcProblem, MpcSolver
@@ -269,43 +271,65 @@ class ControllerProblem:
 
 
 class Controller:
-    """The built controller: CasADi functions, parameter vectors and the explicit memory.
+    """The built controller: the three functions, parameter vectors and the explicit memory.
 
-    ``step(sensors, command) -> tau`` runs one tick; ``mem`` is the whole controller state.
+    ``step(sensors, command) -> tau`` runs one tick; ``mem`` (layout :data:`MEMORY`) is the
+    whole controller state. ``backend`` "compiled" runs the functions as generated C (built once
+    into ``build/``, see ``codegen``); "casadi" runs the same graphs on CasADi's virtual machine.
+    Without a C compiler "compiled" falls back to "casadi" with a warning.
     """
 
-    def __init__(self, problem: ControllerProblem) -> None:
+    FUNCTION_NAMES = ("controller_sense", "mpc_step", "controller_actuate")
+
+    def __init__(self, problem: ControllerProblem, backend: str | None = None) -> None:
         cfg, robot = problem.cfg, problem.robot
         self.problem = problem
-        self.sense = build_sense_function(robot, cfg.height)
-        self.actuate = build_actuate_function()
         self.mpc = MpcSolver.build(MpcProblem.from_config(cfg.mpc))
-        self.params = ca.DM(controller_params(cfg, robot))
-        self.mpc_params = ca.DM(self.mpc.problem.params_vector(cfg.mpc, cfg.trunk_mass,
-                                                               robot.trunk_inertia_diag))
-        self.mem = ca.DM(initial_memory(cfg))
+        self.functions = [build_sense_function(robot, cfg.height), self.mpc.mpc_step,
+                          build_actuate_function()]
+        self.backend = backend or cfg.backend
+        self._sense, self._mpc, self._actuate = self._load(self.backend)
+        self.params = controller_params(cfg, robot)
+        self.mpc_params = self.mpc.problem.params_vector(cfg.mpc, cfg.trunk_mass,
+                                                         robot.trunk_inertia_diag)
+        self.mem = initial_memory(cfg)
         self.last_solve_s: float | None = None
         self.last_estimate = np.zeros(ESTIMATE.size)
-        self.last_forces = np.zeros(3 * N_LEGS)
         self.last_status = 0
+
+    def _load(self, backend: str) -> list:
+        if backend == "compiled":
+            try:
+                fns = load_functions("scalf_controller", self.functions)
+                return [fns[n] for n in self.FUNCTION_NAMES]
+            except CompilerNotFound as e:
+                warnings.warn(f"{e}: running the controller on CasADi's virtual machine",
+                              stacklevel=3)
+                self.backend = "casadi"
+        elif backend != "casadi":
+            raise ValueError(f"backend {backend!r} is not 'compiled' or 'casadi'")
+        return [VmFunction(f) for f in self.functions]
 
     def step(self, sensors: np.ndarray, command: np.ndarray) -> np.ndarray:
         """One tick. sensors: (SENSORS.size,), command: (3,) -> tau (12,), N m."""
-        mem1, mpc_in, due, aux, est = self.sense(self.mem, ca.DM(sensors), ca.DM(command),
-                                                 self.params)
+        mem1, mpc_in, due, aux, est = self._sense(self.mem, sensors, command, self.params)
         solved = 0.0
-        u0 = ca.DM.zeros(6)
+        u0 = _ZERO_U
         self.last_solve_s = None
-        if float(due) > 0.5:
+        if due[0] > 0.5:
             t0 = time.perf_counter()
-            u0, _, status = self.mpc.mpc_step(mpc_in, self.mpc_params)
+            u0, _, status = self._mpc(mpc_in, self.mpc_params)
             self.last_solve_s = time.perf_counter() - t0
-            self.last_status = int(status)
+            self.last_status = int(status[0])
             solved = 1.0 if self.last_status == 0 else 0.0
-        self.mem, tau = self.actuate(mem1, aux, u0, solved, self.params)
-        self.last_estimate = est
-        return tau.full().ravel()
+        self.last_estimate = est.copy()
+        mem, tau = self._actuate(mem1, aux, u0, solved, self.params)
+        self.mem = mem.copy()
+        return tau.copy()
 
     def memory(self) -> dict:
         """The memory by name (copies), for logs."""
-        return MEMORY.unpack(self.mem.full().ravel())
+        return MEMORY.unpack(self.mem.copy())
+
+
+_ZERO_U = np.zeros(6)

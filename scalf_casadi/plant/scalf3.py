@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -68,6 +70,8 @@ class Scalf3Plant:
         # (ipos = 0) and MuJoCo then skips ipos: clear the flag or the offset is ignored.
         m.body_sameframe[self.trunk_id] = 0
         self.foot_geoms = np.array([m.geom(name).id for name in FOOT_NAMES])
+        self._leg_of_geom = {int(g): leg for leg, g in enumerate(self.foot_geoms)}
+        self._wrench = np.zeros(6)
         self.floor_geom = m.geom("floor").id
         self.trunk_geom = m.geom("trunk").id
         for g in [*self.foot_geoms, self.floor_geom]:
@@ -107,36 +111,36 @@ class Scalf3Plant:
         """Vertical contact force on each foot (4,), N (world z; flat floor)."""
         d = self.data
         fz = np.zeros(len(LEGS))
-        wrench = np.zeros(6)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            for leg, g in enumerate(self.foot_geoms):
-                if c.geom1 == g or c.geom2 == g:
-                    mujoco.mj_contactForce(self.model, d, i, wrench)
-                    f_W = c.frame.reshape(3, 3).T @ wrench[:3]
-                    fz[leg] += abs(f_W[2])
+        n = d.ncon
+        if n == 0:
+            return fz
+        geoms = d.contact.geom[:n]
+        frames = d.contact.frame[:n]
+        for i in range(n):
+            g1, g2 = geoms[i]
+            leg = self._leg_of_geom.get(g1, self._leg_of_geom.get(g2))
+            if leg is not None:
+                mujoco.mj_contactForce(self.model, d, i, self._wrench)
+                # normal force along the contact frame's first axis, projected on world z
+                fz[leg] += abs(self._wrench[0] * frames[i, 2])
         return fz
 
     def trunk_touches_floor(self) -> bool:
-        d = self.data
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if self.trunk_geom in (c.geom1, c.geom2):
-                return True
-        return False
+        n = self.data.ncon
+        return bool(n) and bool(np.any(self.data.contact.geom[:n] == self.trunk_geom))
 
     def truth(self) -> Truth:
         """Ground truth now (not for the controller)."""
         d = self.data
         w, x, y, z = d.qpos[3:7]
-        roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-        pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-        yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-        c, s = np.cos(yaw), np.sin(yaw)
-        v_W = d.qvel[0:3]
-        v_H = np.array([c * v_W[0] + s * v_W[1], -s * v_W[0] + c * v_W[1], v_W[2]])
+        roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+        pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        c, s = math.cos(yaw), math.sin(yaw)
+        vx, vy, vz = d.qvel[0:3]
         # qvel[3:6] is the angular velocity in the body frame; yaw rate is its world z component.
-        R = d.xmat[self.trunk_id].reshape(3, 3)
-        w_W = R @ d.qvel[3:6]
-        return Truth(rpy=np.array([roll, pitch, yaw]), p_W=d.qpos[0:3].copy(), v_H=v_H,
-                     yaw_rate=float(w_W[2]), height=float(d.qpos[2]), fz=self.foot_forces_z())
+        R = d.xmat[self.trunk_id]
+        yaw_rate = float(R[6] * d.qvel[3] + R[7] * d.qvel[4] + R[8] * d.qvel[5])
+        return Truth(rpy=np.array([roll, pitch, yaw]), p_W=d.qpos[0:3].copy(),
+                     v_H=np.array([c * vx + s * vy, -s * vx + c * vy, vz]),
+                     yaw_rate=yaw_rate, height=float(d.qpos[2]), fz=self.foot_forces_z())

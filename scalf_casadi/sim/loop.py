@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from scalf_casadi.config import ScenarioConfig
-from scalf_casadi.control.controller import ESTIMATE, Controller, ControllerProblem
+from scalf_casadi.control.controller import ESTIMATE, MEMORY, Controller, ControllerProblem
 from scalf_casadi.plant.scalf3 import Scalf3Plant
 from scalf_casadi.sim.log import RunLog
 
@@ -63,6 +63,7 @@ def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
     wall0 = time.perf_counter()
     est_slice = {k: ESTIMATE.slice(k) for k in ("rpy", "v_H", "height", "stance")}
     D = log.data
+    forces_slice = MEMORY.slice("forces")
     try:
         for k in range(n_ticks):
             t = plant.time
@@ -76,7 +77,7 @@ def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
             c2 = time.perf_counter()
             truth = plant.truth()
             i = log.row()
-            est = controller.last_estimate.full().ravel()
+            est = controller.last_estimate
             D["t"][i] = plant.time
             D["truth_rpy"][i] = truth.rpy
             D["truth_p_W"][i] = truth.p_W
@@ -89,7 +90,7 @@ def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
             D["est_height"][i] = est[est_slice["height"]][0]
             D["stance"][i] = est[est_slice["stance"]]
             D["command"][i] = command
-            D["force_cmd_W"][i] = controller.memory()["forces"].reshape(4, 3)
+            D["force_cmd_W"][i] = controller.mem[forces_slice].reshape(4, 3)
             D["tau"][i] = tau
             D["tick_us"][i] = (c1 - c0) * 1e6
             D["plant_us"][i] = (c2 - c1) * 1e6 / substeps

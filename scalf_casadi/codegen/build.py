@@ -1,0 +1,177 @@
+"""CasADi functions -> C -> shared library in ``build/<name>-<hash>/``, reused while the hash holds.
+
+The hash covers everything that shapes the binary: the generated C text, the compiler, its flags
+and the CasADi version. A folder holds the C source and header, the library and a
+``manifest.json``; it is rebuilt only when the hash changes (acados' ``is_code_reuse_possible``).
+The QP solver (DAQP) is linked statically from the archive that ships in the casadi wheel.
+
+Calls from Python go through ctypes with preallocated buffers (a few microseconds per call),
+not through ``casadi.external`` (about 100 us per call, see ``shared/TOOLCHAIN.md``).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from scalf_casadi.config import REPO_ROOT
+
+BUILD_DIR = Path(os.environ.get("SCALF_BUILD_DIR", REPO_ROOT / "build"))
+"""Root of every generated artefact (ignored by git); ``SCALF_BUILD_DIR`` overrides it."""
+
+CASADI_DIR = Path(ca.__file__).resolve().parent
+
+
+class CompilerNotFound(RuntimeError):
+    """No C compiler is available; callers fall back to CasADi's virtual machine."""
+
+
+@dataclass(frozen=True)
+class CompileOptions:
+    """How generated C is compiled.
+
+    Attributes:
+        cc: C compiler (``$CC`` or ``gcc``).
+        opt_level: optimisation flag; -O2 is the default (the MPC's 1 MB of C takes ~10 s).
+        extra_flags: more compiler flags.
+    """
+
+    cc: str = os.environ.get("CC", "gcc")
+    opt_level: str = os.environ.get("SCALF_OPT", "-O2")
+    extra_flags: tuple[str, ...] = ()
+
+    def flags(self) -> list[str]:
+        return [self.opt_level, "-fPIC", "-shared", "-fvisibility=default", *self.extra_flags]
+
+
+def solver_link_flags() -> list[str]:
+    """Include and link flags for the QP solver archives that ship in the casadi wheel."""
+    return [f"-I{CASADI_DIR / 'include'}", f"-L{CASADI_DIR}", "-l:libdaqpstat.a", "-lm"]
+
+
+def generate_c(name: str, functions: list[ca.Function], out_dir: Path) -> tuple[Path, Path]:
+    """Write ``name.c`` and ``name.h`` for ``functions`` into ``out_dir``."""
+    gen = ca.CodeGenerator(f"{name}.c", {"with_header": True, "casadi_real": "double",
+                                         "casadi_int": "long long int"})
+    for f in functions:
+        gen.add(f)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    gen.generate(str(out_dir) + os.sep)
+    return out_dir / f"{name}.c", out_dir / f"{name}.h"
+
+
+def _digest(c_text: str, opts: CompileOptions) -> str:
+    h = hashlib.sha256()
+    h.update(c_text.encode())
+    h.update(json.dumps([opts.cc, opts.flags(), solver_link_flags(), ca.__version__]).encode())
+    return h.hexdigest()[:16]
+
+
+def build_library(name: str, functions: list[ca.Function],
+                  opts: CompileOptions | None = None) -> Path:
+    """Generate, compile (if the hash is new) and return the path of ``lib<name>.so``.
+
+    Raises:
+        CompilerNotFound: no C compiler on PATH.
+        RuntimeError: the compiler failed (its output is in the message).
+    """
+    opts = opts or CompileOptions()
+    if shutil.which(opts.cc) is None:
+        raise CompilerNotFound(f"C compiler {opts.cc!r} not found")
+    with tempfile.TemporaryDirectory() as tmp:
+        c_file, h_file = generate_c(name, functions, Path(tmp))
+        c_text = c_file.read_text()
+        digest = _digest(c_text, opts)
+        folder = BUILD_DIR / f"{name}-{digest}"
+        lib = folder / f"lib{name}.so"
+        manifest = folder / "manifest.json"
+        if lib.is_file() and manifest.is_file():
+            return lib
+        folder.mkdir(parents=True, exist_ok=True)
+        shutil.copy(c_file, folder / c_file.name)
+        shutil.copy(h_file, folder / h_file.name)
+    cmd = [opts.cc, *opts.flags(), str(folder / f"{name}.c"), "-o", str(lib) + ".tmp",
+           *solver_link_flags()]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"compiling {name} failed:\n{' '.join(cmd)}\n{proc.stderr[-4000:]}")
+    os.replace(str(lib) + ".tmp", lib)
+    manifest.write_text(json.dumps({
+        "name": name, "hash": digest, "functions": [f.name() for f in functions],
+        "compiler": [opts.cc, *opts.flags()], "link": solver_link_flags(),
+        "casadi": ca.__version__}, indent=2))
+    return lib
+
+
+class CompiledFunction:
+    """A generated CasADi function called through ctypes with preallocated dense buffers.
+
+    ``f(*inputs) -> list of outputs`` (numpy views, valid until the next call: copy to keep).
+    Inputs and outputs must be dense (the controller's functions are built so).
+    """
+
+    def __init__(self, lib: ctypes.CDLL, f: ca.Function) -> None:
+        name = f.name()
+        for i in range(f.n_in()):
+            if not f.sparsity_in(i).is_dense():
+                raise ValueError(f"{name}: input {f.name_in(i)} is not dense")
+        for i in range(f.n_out()):
+            if not f.sparsity_out(i).is_dense():
+                raise ValueError(f"{name}: output {f.name_out(i)} is not dense")
+        self.name = name
+        self._fn = getattr(lib, name)
+        i64 = ctypes.c_longlong
+        sz = [i64() for _ in range(4)]
+        getattr(lib, f"{name}_work")(*[ctypes.byref(s) for s in sz])
+        n_arg, n_res, n_iw, n_w = (max(int(s.value), 1) for s in sz)
+        dbl_p = ctypes.POINTER(ctypes.c_double)
+        self._inputs = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self._outputs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+        self._arg = (dbl_p * n_arg)(*[a.ctypes.data_as(dbl_p) for a in self._inputs])
+        self._res = (dbl_p * n_res)(*[r.ctypes.data_as(dbl_p) for r in self._outputs])
+        self._iw = np.zeros(n_iw, dtype=np.int64)
+        self._w = np.zeros(n_w)
+        self._fn.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
+        self._fn.restype = ctypes.c_int
+        getattr(lib, f"{name}_incref")()
+        checkout = getattr(lib, f"{name}_checkout")
+        checkout.restype = ctypes.c_int
+        self._mem = checkout()
+        self._ptrs = (ctypes.addressof(self._arg), ctypes.addressof(self._res),
+                      self._iw.ctypes.data, self._w.ctypes.data, self._mem)
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        for buf, a in zip(self._inputs, args):
+            np.copyto(buf, a, casting="unsafe") if np.ndim(a) else buf.fill(a)
+        if self._fn(*self._ptrs) != 0:
+            raise RuntimeError(f"{self.name} returned an error")
+        return self._outputs
+
+
+class VmFunction:
+    """The same call interface on CasADi's virtual machine (no compiler needed)."""
+
+    def __init__(self, f: ca.Function) -> None:
+        self.name = f.name()
+        self._f = f
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        out = self._f.call([ca.DM(np.ravel(a)) for a in args])
+        return [o.full().ravel() for o in out]
+
+
+def load_functions(name: str, functions: list[ca.Function],
+                   opts: CompileOptions | None = None) -> dict[str, CompiledFunction]:
+    """Build (or reuse) the library of ``functions`` and return callables by function name."""
+    lib = ctypes.CDLL(str(build_library(name, functions, opts)))
+    return {f.name(): CompiledFunction(lib, f) for f in functions}
