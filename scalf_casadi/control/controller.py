@@ -30,7 +30,7 @@ from scalf_casadi.control.mpc import MpcProblem, MpcSolver
 from scalf_casadi.control.stand import distribute_wrench, stand_wrench
 from scalf_casadi.control.swing import landing_point, swing_reference, virtual_model_force
 from scalf_casadi.conventions import N_JOINTS, N_LEGS, TROT_PAIRS
-from scalf_casadi.estimation.state_estimator import estimate_trunk
+from scalf_casadi.estimation.state_estimator import estimate_trunk, odometry_trust
 from scalf_casadi.kinematics.leg import leg_kinematics_function
 from scalf_casadi.kinematics.robot import RobotDescription, load_robot
 from scalf_casadi.layout import Field, Layout
@@ -126,7 +126,8 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
 
     t = M["t"] + dt
     gait = trot_phase(t, period, P["stand_time"])
-    est = estimate_trunk(S["quat"], S["gyro"], S["acc"], S["q"], S["dq"], gait.stance, M["p"],
+    trust = odometry_trust(gait.stance, gait.trotting, period / 2 - gait.t_switch, period / 2)
+    est = estimate_trunk(S["quat"], S["gyro"], S["acc"], S["q"], S["dq"], trust, M["p"],
                          M["v"], leg_kin, dt, P["velocity_gain"], P["height_gain"],
                          P["foot_radius"])
     R_WB, yaw = est.R_WB, est.rpy[2]

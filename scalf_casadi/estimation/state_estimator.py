@@ -4,7 +4,7 @@
 - Velocity: a complementary filter: the IMU specific force rotated to W plus gravity is integrated
   (prediction) and pulled toward the mean stance-leg odometry velocity
   ``v_leg = -R_WB (w_B x p_BF + J dq) + w_calf_W x (r e_z)`` (correction, gain
-  ``velocity_gain``); the last term removes the rolling of the foot sphere, whose centre moves at
+  ``velocity_gain``, each leg weighted by :func:`odometry_trust`); the last term removes the rolling of the foot sphere, whose centre moves at
   ``r * w_calf`` over a stationary contact point (0.02 m/s of bias at 0.5 m/s without it).
 - Height above the stance feet: ``-(R_WB p_BF)_z + foot radius`` averaged over stance legs,
   blended with the integrated vertical velocity (gain ``height_gain``).
@@ -20,6 +20,20 @@ import casadi as ca
 
 from scalf_casadi.conventions import GRAVITY, N_LEGS
 from scalf_casadi.rotations import quat_to_rot, rot_to_rpy
+
+
+TRUST_RAMP = 0.15
+"""Fraction of the stance phase over which a leg's odometry weight ramps from 0 to 1 after
+touchdown and back to 0 before lift-off: an impacting or unloading foot still moves."""
+
+
+def odometry_trust(stance, trotting, t_in_stance, t_stance) -> ca.SX:
+    """Weight (4,) of each leg in the leg odometry: 1 standing on four feet; while trotting a
+    trapezoid over the stance phase of the standing pair, 0 in swing."""
+    ramp = TRUST_RAMP * t_stance
+    w = ca.fmin(ca.fmin(t_in_stance / ramp, (t_stance - t_in_stance) / ramp), 1)
+    w = ca.fmax(w, 0)
+    return stance * ca.if_else(trotting, w, 1)
 
 
 @dataclass(frozen=True)
@@ -47,14 +61,15 @@ class TrunkEstimate:
     v_BF: ca.SX
 
 
-def estimate_trunk(quat, gyro, acc, q, dq, stance, p_prev, v_prev, leg_kin: ca.Function,
+def estimate_trunk(quat, gyro, acc, q, dq, trust, p_prev, v_prev, leg_kin: ca.Function,
                    dt, velocity_gain, height_gain, foot_radius) -> TrunkEstimate:
     """One estimator step.
 
     Args:
         quat, gyro, acc: IMU (4,), (3,) rad/s B, (3,) m/s^2 B.
         q, dq: joint positions (12,) rad and velocities (12,) rad/s.
-        stance: (4,) 1 for legs standing by schedule.
+        trust: (4,) weight in [0, 1] of each leg's odometry (0 in swing; see
+            :func:`odometry_trust`).
         p_prev, v_prev: (3,) previous position (m) and velocity (m/s), W.
         leg_kin: Function q(12) -> (p_foot_B (12,), J (12, 3), Jw (12, 3)) stacked by leg.
         dt: tick, s. velocity_gain, height_gain: filter gains, 1/s. foot_radius: m.
@@ -64,7 +79,8 @@ def estimate_trunk(quat, gyro, acc, q, dq, stance, p_prev, v_prev, leg_kin: ca.F
     p_BF = ca.reshape(p_flat, 3, N_LEGS).T
     J_B = [J_stack[3 * i:3 * i + 3, :] for i in range(N_LEGS)]
     v_BF = ca.vertcat(*[(J_B[i] @ dq[3 * i:3 * i + 3]).T for i in range(N_LEGS)])
-    n_st = ca.fmax(ca.sum1(stance), 1)
+    stance = trust
+    n_st = ca.fmax(ca.sum1(stance), 1e-3)
     v_leg = ca.SX.zeros(3)
     z_leg = 0
     for i in range(N_LEGS):
@@ -77,9 +93,10 @@ def estimate_trunk(quat, gyro, acc, q, dq, stance, p_prev, v_prev, leg_kin: ca.F
     z_leg /= n_st
     a_W = R @ acc + ca.vertcat(0, 0, -GRAVITY)
     v_pred = v_prev + dt * a_W
-    v_new = v_pred + ca.fmin(velocity_gain * dt, 1) * (v_leg - v_pred)
+    confidence = ca.fmin(ca.sum1(trust), 1)  # no trusted leg: integrate the IMU alone
+    v_new = v_pred + confidence * ca.fmin(velocity_gain * dt, 1) * (v_leg - v_pred)
     z_pred = p_prev[2] + dt * v_new[2]
-    z_new = z_pred + ca.fmin(height_gain * dt, 1) * (z_leg - z_pred)
+    z_new = z_pred + confidence * ca.fmin(height_gain * dt, 1) * (z_leg - z_pred)
     p_new = ca.vertcat(p_prev[0:2] + dt * v_new[0:2], z_new)
     return TrunkEstimate(R_WB=R, rpy=rot_to_rpy(R), w_B=gyro, w_W=R @ gyro, p_W=p_new, v_W=v_new,
                          p_BF=p_BF, J_B=J_B, v_BF=v_BF)

@@ -1,0 +1,70 @@
+"""Closed-loop trots in MuJoCo with physical assertions (issue: closed-loop trot).
+
+Each run is a real simulation of the plant with the controller reading sensors only; the
+assertions are on ground truth. Durations are short for CI but cover many gait cycles.
+"""
+
+import numpy as np
+import pytest
+
+from scalf_casadi.config import load_scenario
+from scalf_casadi.sim.loop import simulate
+from scalf_casadi.sim.metrics import compute_metrics
+
+pytestmark = pytest.mark.slow
+
+
+def run(name, *overrides):
+    cfg = load_scenario(name, list(overrides))
+    log = simulate(cfg)
+    return log, compute_metrics(log, cfg)
+
+
+@pytest.fixture(scope="module")
+def in_place():
+    return run("trot-in-place", "duration=8")
+
+
+def test_trot_in_place_is_level_and_still(in_place):
+    log, m = in_place
+    assert not m["fell"] and m["completed"]
+    assert m["roll_deg"]["rms"] < 1.0 and m["pitch_deg"]["rms"] < 1.0
+    assert abs(m["height_m"]["mean"] - m["height_m"]["nominal"]) < 0.02
+    assert np.hypot(*m["velocity_mps"]["mean"]) < 0.05
+    # it really trots: every foot carries about half the weight on average, and lifts off
+    fz = log["truth_fz"][log["t"] > 1.0]
+    assert np.all((fz < 1.0).mean(axis=0) > 0.4)
+
+
+def test_state_estimate_tracks_truth(in_place):
+    log, m = in_place
+    assert max(m["estimation_error"]["velocity_rms_mps"]) < 0.05
+    assert m["estimation_error"]["height_rms_m"] < 0.01
+
+
+@pytest.mark.parametrize("name, v_cmd", [("trot-forward", (0.5, 0.0)),
+                                         ("trot-sideways", (0.0, 0.2))])
+def test_velocity_tracking(name, v_cmd):
+    _, m = run(name, "duration=8")
+    assert not m["fell"]
+    mean = np.array(m["velocity_mps"]["mean"])
+    axis = int(np.argmax(np.abs(v_cmd)))
+    assert abs(mean[axis] - v_cmd[axis]) <= 0.1 * abs(v_cmd[axis])
+    assert abs(mean[1 - axis]) < 0.05
+    assert m["roll_deg"]["rms"] < 1.0 and m["pitch_deg"]["rms"] < 1.0
+
+
+def test_turn_completes():
+    log, m = run("turn", "duration=8")
+    assert not m["fell"]
+    assert m["yaw_rate_radps"]["mean"] == pytest.approx(0.3, rel=0.15)
+    assert abs(np.unwrap(log["truth_rpy"][:, 2])[-1]) > 1.0  # rad turned in 8 s
+
+
+def test_com_offset_without_adaptation_drifts_but_stands(in_place):
+    """Sec. III: an unknown CoM offset tilts the trunk and drives it sideways; no fall."""
+    _, ref = in_place
+    _, m = run("trot-in-place", "duration=8", "plant.com_offset=[0.15, -0.08, 0.0]")
+    assert not m["fell"]
+    assert m["roll_deg"]["rms"] > 3 * ref["roll_deg"]["rms"]
+    assert np.hypot(*m["velocity_mps"]["mean"]) > 0.1
