@@ -96,6 +96,23 @@ class Layout:
                 out[self.slice(f.name)] = default
         return out
 
+    def pack_sx(self, values: Mapping[str, object]):
+        """Flat CasADi column from expressions by name, in layout order (all blocks required)."""
+        import casadi as ca
+
+        missing = [f.name for f in self.fields if f.name not in values]
+        extra = sorted(set(values) - set(self.names))
+        if missing or extra:
+            raise KeyError(f"{self.name}: missing {missing}, unknown {extra}")
+        parts = []
+        for f in self.fields:
+            v = ca.SX(values[f.name]) if not isinstance(values[f.name], ca.SX) else values[f.name]
+            v = ca.vec(v)
+            if v.numel() != f.size:
+                raise ValueError(f"{self.name}.{f.name}: {v.numel()} values, expected {f.size}")
+            parts.append(v)
+        return ca.densify(ca.vertcat(*parts))
+
     def scalar_names(self) -> list[str]:
         """One name per scalar: ``block`` for size 1, ``block[i]`` otherwise."""
         out = []

@@ -29,9 +29,11 @@ from scalf_casadi.control.gait import trot_phase
 from scalf_casadi.control.mpc import MpcProblem, MpcSolver
 from scalf_casadi.control.stand import distribute_wrench, stand_wrench
 from scalf_casadi.control.swing import landing_point, swing_reference, virtual_model_force
-from scalf_casadi.conventions import N_JOINTS, N_LEGS, TROT_PAIRS
+from scalf_casadi.conventions import GRAVITY, N_JOINTS, N_LEGS, TROT_PAIRS
+from scalf_casadi.estimation.com import WINDOW_MAX, clamp_com, update_c_x, update_c_y
+from scalf_casadi.estimation.payload import COLLECTING, IDLE, SETTLING
 from scalf_casadi.estimation.state_estimator import estimate_trunk, odometry_trust
-from scalf_casadi.kinematics.leg import leg_kinematics_function
+from scalf_casadi.kinematics.leg import contact_forces_from_torques, leg_kinematics_function
 from scalf_casadi.kinematics.robot import RobotDescription, load_robot
 from scalf_casadi.layout import Field, Layout
 from scalf_casadi.model.state import MPC_INPUT, TRUNK_STATE
@@ -58,6 +60,20 @@ CTRL_PARAMS = Layout("controller_params", [
     Field("trunk_mass", 1, "kg", "trunk mass m_r assumed by the controller"),
     Field("foot_radius", 1, "m", "foot sphere radius"),
     Field("tau_max", N_JOINTS, "N m", "joint torque limits"),
+    Field("adapt_com", 1, "1", "1: estimate and compensate the CoM (eq. 17-22)"),
+    Field("identify_payload", 1, "1", "1: measure m_r and identify payloads (eq. 23-24)"),
+    Field("k_py", 1, "1/s", "eq. 17 velocity gain"),
+    Field("k_dy", 1, "s^-1 s", "eq. 17 acceleration gain"),
+    Field("k_px", 1, "m/s", "eq. 22 gain on N"),
+    Field("k_dx", 1, "m", "eq. 22 gain on the change of N"),
+    Field("window", 1, "ticks", "eq. 21 sliding window"),
+    Field("dead_zone", 2, "N", "[eta, xi] of eq. 19"),
+    Field("force_threshold", 1, "N", "F_th of eq. 20"),
+    Field("pyl_samples", 1, "ticks", "n of eq. 24"),
+    Field("cabin", 2, "m", "c_pyl, B"),
+    Field("detect_mass", 1, "kg", "load/unload detection threshold"),
+    Field("settle_time", 1, "s", "wait before sampling the CoM"),
+    Field("stand_window", 1, "s", "m_r measured over the end of the stand"),
 ])
 """Gains and robot constants of the tick (FMU parameters)."""
 
@@ -71,6 +87,26 @@ MEMORY = Layout("controller_memory", [
     Field("ticks_since_mpc", 1, "ticks", "ticks since the last MPC solve"),
     Field("r_com", 3, "m", "CoM offset estimate, B"),
     Field("m_pyl", 1, "kg", "payload mass estimate"),
+    Field("com_window", WINDOW_MAX, "1", "eq. 21 ring buffer of S_flag"),
+    Field("com_index", 1, "", "next slot of the ring buffer"),
+    Field("com_n", 1, "count", "N_{k-1} of eq. 21-22"),
+    Field("m_r", 1, "kg", "robot mass m_r (measured while standing)"),
+    Field("m_r_sum", 1, "N", "sum of total vertical force over the stand window"),
+    Field("m_r_count", 1, "ticks", "samples in m_r_sum"),
+    Field("fz_sum", 1, "N", "sum of total vertical force over the current half-cycle"),
+    Field("fz_count", 1, "ticks", "samples in fz_sum"),
+    Field("force_mass", 1, "kg", "mean total vertical force / g of the last half-cycle"),
+    Field("force_ref", 1, "kg", "force_mass after the last identification (0: use m_r)"),
+    Field("detections", 1, "", "consecutive half-cycles beyond the detection threshold"),
+    Field("pyl_state", 1, "", "0 idle, 1 settling, 2 collecting (eq. 24)"),
+    Field("pyl_sign", 1, "", "+1 load, -1 unload"),
+    Field("pyl_timer", 1, "s", "time since the detection"),
+    Field("c_old", 2, "m", "CoM estimate before the load/unload, B"),
+    Field("s_ab", 1, "kg m^2", "eq. 24 running sum m_r (c_old - c_j).(c_j - c_pyl)"),
+    Field("s_aa", 1, "m^2", "eq. 24 running sum |c_j - c_pyl|^2"),
+    Field("s_n", 1, "ticks", "samples in the sums"),
+    Field("detected_at", 1, "s", "time of the last load/unload detection (-1 none)"),
+    Field("vz_start", 1, "m/s", "vertical velocity at the start of the half-cycle"),
 ])
 """Everything the controller remembers from one tick to the next."""
 
@@ -88,6 +124,12 @@ ESTIMATE = Layout("estimate", [
     Field("stance", N_LEGS, "1", "scheduled stance"),
     Field("r_com", 3, "m", "CoM offset estimate, B"),
     Field("m_pyl", 1, "kg", "payload mass estimate"),
+    Field("m_r", 1, "kg", "robot mass estimate m_r"),
+    Field("contact_fz", N_LEGS, "N", "vertical ground force on each foot from J^-T tau (eq. 20)"),
+    Field("s_flag", 1, "", "S_flag of eq. 19"),
+    Field("force_mass", 1, "kg", "mean total vertical force / g of the last half-cycle"),
+    Field("pyl_state", 1, "", "payload identification state"),
+    Field("detected_at", 1, "s", "time of the last load/unload detection (-1 none)"),
 ])
 """Outputs of the tick besides torques (logs, FMU outputs)."""
 
@@ -101,13 +143,20 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         stand_kd=cfg.stand.kd, stand_kp_rot=cfg.stand.kp_rot, stand_kd_rot=cfg.stand.kd_rot,
         velocity_gain=cfg.estimator.velocity_gain, height_gain=cfg.estimator.height_gain,
         decimation=cfg.mpc.decimation, trunk_mass=cfg.trunk_mass,
-        foot_radius=robot.foot_radius, tau_max=robot.torque_limits))
+        foot_radius=robot.foot_radius, tau_max=robot.torque_limits,
+        adapt_com=float(cfg.adapt_com), identify_payload=float(cfg.identify_payload),
+        k_py=cfg.com.k_py, k_dy=cfg.com.k_dy, k_px=cfg.com.k_px, k_dx=cfg.com.k_dx,
+        window=cfg.com.window, dead_zone=cfg.com.dead_zone,
+        force_threshold=cfg.com.force_threshold, pyl_samples=cfg.payload_id.samples,
+        cabin=cfg.payload_id.cabin_position, detect_mass=cfg.payload_id.detect_mass,
+        settle_time=cfg.payload_id.settle_time, stand_window=cfg.payload_id.stand_window))
 
 
 def initial_memory(cfg: ControllerConfig) -> np.ndarray:
     """Memory at power-on: standing at the nominal height, at rest."""
     return MEMORY.pack(dict(p=[0.0, 0.0, cfg.height], pair=-1.0,
-                            ticks_since_mpc=float(cfg.mpc.decimation)), default=0.0)
+                            ticks_since_mpc=float(cfg.mpc.decimation), m_r=cfg.trunk_mass,
+                            detected_at=-1.0), default=0.0)
 
 
 def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
@@ -122,6 +171,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     M, S, P = MEMORY.unpack(mem), SENSORS.unpack(sens), CTRL_PARAMS.unpack(par)
     dt, period = P["dt"], P["period"]
     leg_kin = leg_kinematics_function(robot)
+    contact_forces = contact_forces_from_torques(robot)
     neutral_B = robot.home_foot_positions_B(height)
 
     t = M["t"] + dt
@@ -137,7 +187,10 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     cmd_v = cmd[0:3]
     v_d_H = ca.vertcat(cmd_v[0], cmd_v[1], 0)
     height = est.p_W[2]
-    r_com_B = M["r_com"]
+    (fa, ha), (fb, hb) = TROT_PAIRS
+    touchdown = ca.logic_and(gait.trotting, gait.pair != M["pair"])
+    ce = _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd[0:3], t, touchdown, contact_forces)
+    r_com_B = ce["r_com"]
     c_xy_H = (R_HB @ r_com_B)[0:2]
 
     # Swing legs: eq. 10 landing point, eq. 11 reference, VMC force -> torques.
@@ -173,7 +226,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     r_com_W = R_WB @ r_com_B
 
     # Four-foot stand: static distribution of a PD wrench (before the trot).
-    mass = P["trunk_mass"] + M["m_pyl"]
+    mass = ce["m_r"] + ce["m_pyl"]
     wrench = stand_wrench(est.rpy, est.w_W, est.p_W, est.v_W, P["height"], mass, P["stand_kp"],
                           P["stand_kd"], P["stand_kp_rot"], P["stand_kd_rot"])
     stand_forces = distribute_wrench(r_W - ca.repmat(r_com_W.T, N_LEGS, 1), ca.DM.ones(N_LEGS),
@@ -181,7 +234,6 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
 
     # MPC input: current pair and the landing points of the next pair (eq. 10), W axes.
     pair_now = ca.if_else(gait.trotting, gait.pair, 0)
-    (fa, ha), (fb, hb) = TROT_PAIRS
     is_b = pair_now > 0.5
     front, hind = ca.if_else(is_b, r_W[fb, :].T, r_W[fa, :].T), ca.if_else(is_b, r_W[hb, :].T,
                                                                             r_W[ha, :].T)
@@ -199,22 +251,108 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     x0 = ca.vertcat(est.rpy, est.p_W, est.w_W, est.v_W, gravity_vector(0, 0))
     assert x0.numel() == TRUNK_STATE.size
     mpc_input = ca.vertcat(x0, cmd_v, P["height"] - P["foot_radius"], front, hind, nfront, nhind,
-                           gait.t_switch, period / 2, r_com_B, M["m_pyl"])
+                           gait.t_switch, period / 2, r_com_B,
+                           ce["m_r"] + ce["m_pyl"] - P["trunk_mass"])
     assert mpc_input.numel() == MPC_INPUT.size
 
-    touchdown = ca.logic_and(gait.trotting, gait.pair != M["pair"])
     due = ca.logic_and(gait.trotting, ca.logic_or(touchdown,
                                                   M["ticks_since_mpc"] + 1 >= P["decimation"]))
 
     forces_held = ca.if_else(gait.trotting, _mask_forces(M["forces"], gait.stance), stand_forces)
-    mem_next = ca.vertcat(t, est.p_W, est.v_W, foot_ref_next, forces_held, gait.pair,
-                          M["ticks_since_mpc"] + 1, M["r_com"], M["m_pyl"])
+    mem_next = MEMORY.pack_sx(dict(
+        t=t, p=est.p_W, v=est.v_W, foot_ref=foot_ref_next, forces=forces_held, pair=gait.pair,
+        ticks_since_mpc=M["ticks_since_mpc"] + 1, **{k: ce[k] for k in _ESTIMATOR_MEMORY}))
     aux = ca.vertcat(tau_free, force_map, gait.stance)
-    estimate = ca.vertcat(est.rpy, v_H, height, gait.stance, M["r_com"], M["m_pyl"])
+    estimate = ESTIMATE.pack_sx(dict(
+        rpy=est.rpy, v_H=v_H, height=height, stance=gait.stance, r_com=r_com_B,
+        m_pyl=ce["m_pyl"], m_r=ce["m_r"], contact_fz=ce["contact_fz"], s_flag=ce["s_flag"],
+        force_mass=ce["force_mass"], pyl_state=ce["pyl_state"], detected_at=ce["detected_at"]))
     return ca.Function("controller_sense", [mem, sens, cmd, par],
                        [mem_next, mpc_input, due, aux, estimate],
                        ["mem", "sensors", "command", "params"],
                        ["mem_next", "mpc_input", "due", "aux", "estimate"])
+
+
+_ESTIMATOR_MEMORY = ("r_com", "m_pyl", "com_window", "com_index", "com_n", "m_r", "m_r_sum",
+                     "m_r_count", "fz_sum", "fz_count", "force_mass", "force_ref", "detections",
+                     "pyl_state", "pyl_sign", "pyl_timer", "c_old", "s_ab", "s_aa", "s_n",
+                     "detected_at", "vz_start")
+
+
+def _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd_v, t, touchdown, contact_forces):
+    v_z = v_H[2]
+    """CoM estimation (eq. 17, 19-22) and mass / payload identification (eq. 20, 23-24).
+
+    Returns the new values of the estimator memory fields (and a few outputs) by name.
+    """
+    dt = P["dt"]
+    F_B = contact_forces(S["q"], S["tau"])                                   # eq. 20
+    fz = ca.vertcat(*[(R_WB @ F_B[3 * i:3 * i + 3])[2] for i in range(N_LEGS)])
+    (fa, ha), (fb, hb) = TROT_PAIRS
+    pair_b = gait.pair > 0.5
+    adapt = P["adapt_com"] * gait.trotting
+    a_H = R_WH.T @ (R_WB @ S["acc"] + ca.vertcat(0, 0, -GRAVITY))
+    c_y = update_c_y(M["r_com"][1], v_H[1] - cmd_v[1], a_H[1], dt, P["k_py"], P["k_dy"], adapt)
+    cx = update_c_x(M["r_com"][0], ca.if_else(pair_b, fz[fb], fz[fa]),
+                    ca.if_else(pair_b, fz[hb], fz[ha]), M["com_window"], M["com_index"],
+                    M["com_n"], P["window"], dt, P["k_px"], P["k_dx"], P["dead_zone"][0],
+                    P["dead_zone"][1], P["force_threshold"], adapt)
+    c_xy = ca.vertcat(clamp_com(cx.c_xy), clamp_com(c_y))
+
+    # m_r: mean total vertical force over the end of the four-foot stand.
+    ident = P["identify_payload"] > 0.5
+    fz_total = ca.sum1(fz)
+    in_window = ca.logic_and(1 - gait.trotting, t > P["stand_time"] - P["stand_window"])
+    m_r_sum = M["m_r_sum"] + in_window * fz_total
+    m_r_count = M["m_r_count"] + in_window
+    m_r = ca.if_else(ca.logic_and(ident, m_r_count > 0),
+                     m_r_sum / (ca.fmax(m_r_count, 1) * GRAVITY), P["trunk_mass"])
+
+    # Load / unload detection on half-cycle means of the total vertical force.
+    # Impulse over the half-cycle = m (g T + delta v_z): removing the vertical-momentum change
+    # (estimated velocity) makes the mean exact even when the trunk bobs (beyond the paper).
+    complete = ca.logic_and(touchdown, M["fz_count"] > 0)
+    span = ca.fmax(M["fz_count"], 1) * dt
+    dvz = v_z - M["vz_start"]
+    force_mass = ca.if_else(complete, M["fz_sum"] * dt / (GRAVITY * span + dvz),
+                            M["force_mass"])
+    fz_sum = ca.if_else(touchdown, 0, M["fz_sum"]) + gait.trotting * fz_total
+    fz_count = ca.if_else(touchdown, 0, M["fz_count"]) + gait.trotting
+    force_ref = ca.if_else(M["force_ref"] > 0, M["force_ref"], m_r)
+    change = force_mass - force_ref
+    beyond = ca.fabs(change) > P["detect_mass"]
+    detections = ca.if_else(complete, ca.if_else(beyond, M["detections"] + 1, 0),
+                            M["detections"])
+    state = M["pyl_state"]
+    detect = ca.logic_and(ca.logic_and(complete, detections >= 2),
+                          ca.logic_and(state < 0.5, ident))
+
+    # Identification (eq. 24) from running sums.
+    settling, collecting = state == SETTLING, state == COLLECTING
+    timer = ca.if_else(detect, 0, M["pyl_timer"] + dt)
+    m_before = m_r + M["m_pyl"]
+    a = c_xy - P["cabin"]
+    b = m_before * (M["c_old"] - c_xy)
+    s_ab = ca.if_else(detect, 0, M["s_ab"] + collecting * ca.dot(a, b))
+    s_aa = ca.if_else(detect, 0, M["s_aa"] + collecting * ca.dot(a, a))
+    s_n = ca.if_else(detect, 0, M["s_n"] + collecting)
+    finish = ca.logic_and(collecting, s_n >= P["pyl_samples"])
+    m_new = s_ab / ca.fmax(s_aa, 1e-12)
+    m_new = ca.if_else(M["pyl_sign"] > 0, ca.fmax(m_new, 0), ca.fmin(m_new, 0))   # eq. 24
+    m_pyl = ca.if_else(finish, M["m_pyl"] + m_new, M["m_pyl"])
+    new_state = ca.if_else(detect, SETTLING,
+                           ca.if_else(ca.logic_and(settling, timer >= P["settle_time"]),
+                                      COLLECTING, ca.if_else(finish, IDLE, state)))
+    return dict(
+        r_com=ca.vertcat(c_xy, 0), m_pyl=m_pyl, com_window=cx.window, com_index=cx.index,
+        com_n=cx.n_sum, m_r=m_r, m_r_sum=m_r_sum, m_r_count=m_r_count, fz_sum=fz_sum,
+        fz_count=fz_count, force_mass=force_mass,
+        force_ref=ca.if_else(finish, force_mass, force_ref),
+        detections=ca.if_else(detect, 0, detections), pyl_state=new_state,
+        pyl_sign=ca.if_else(detect, ca.sign(change), M["pyl_sign"]), pyl_timer=timer,
+        c_old=ca.if_else(detect, c_xy, M["c_old"]), s_ab=s_ab, s_aa=s_aa, s_n=s_n,
+        detected_at=ca.if_else(detect, t, M["detected_at"]), contact_fz=fz, s_flag=cx.s_flag,
+        vz_start=ca.if_else(touchdown, v_z, M["vz_start"]))
 
 
 def _stance_of_pair(pair) -> list:

@@ -19,6 +19,14 @@ command            (N, 3)    m/s     applied command [vx, vy, yaw_rate] (after t
 stance             (N, 4)    1       scheduled stance of each leg (1 = stance)
 force_cmd_W        (N, 4, 3) N       ground force the controller asks of each foot, W
 tau                (N, 12)   N m     joint torque command
+est_com            (N, 2)    m       controller's CoM estimate [c_x, c_y], B
+truth_com          (N, 2)    m       true CoM of trunk + payload + moved load, B (MuJoCo)
+est_m_r            (N,)      kg      controller's robot-mass estimate m_r
+est_m_pyl          (N,)      kg      controller's payload estimate
+truth_m_pyl        (N,)      kg      payload on the robot (MuJoCo)
+est_fz             (N, 4)    N       vertical foot forces the controller senses (J^-T tau)
+s_flag             (N,)      1       S_flag of eq. 19
+force_mass         (N,)      kg      half-cycle mean vertical force / g (load detection)
 tick_us            (N,)      us      wall time of the controller tick (MPC included)
 plant_us           (N,)      us      wall time of the plant step
 mpc_t              (M,)      s       time of each MPC solve
@@ -40,7 +48,9 @@ import numpy as np
 CHANNELS: dict[str, tuple[int, ...]] = {
     "t": (), "truth_rpy": (3,), "truth_p_W": (3,), "truth_v_H": (3,), "truth_yaw_rate": (),
     "truth_height": (), "truth_fz": (4,), "est_rpy": (3,), "est_v_H": (3,), "est_height": (),
-    "command": (3,), "stance": (4,), "force_cmd_W": (4, 3), "tau": (12,), "tick_us": (),
+    "command": (3,), "stance": (4,), "force_cmd_W": (4, 3), "tau": (12,), "est_com": (2,),
+    "truth_com": (2,), "est_m_r": (), "est_m_pyl": (), "truth_m_pyl": (), "est_fz": (4,),
+    "s_flag": (), "force_mass": (), "tick_us": (),
     "plant_us": (),
 }
 """Per-tick channels and the shape of one row."""

@@ -61,9 +61,11 @@ def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
 
         bar = tqdm(total=n_ticks, unit="tick", desc=cfg.name, mininterval=0.5)
     wall0 = time.perf_counter()
-    est_slice = {k: ESTIMATE.slice(k) for k in ("rpy", "v_H", "height", "stance")}
+    est_slice = {f.name: ESTIMATE.slice(f.name) for f in ESTIMATE.fields}
     D = log.data
     forces_slice = MEMORY.slice("forces")
+    true_com = getattr(plant, "true_com_B", lambda: np.asarray(cfg.plant.com_offset))
+    true_payload = getattr(plant, "true_payload_mass", lambda: 0.0)
     try:
         for k in range(n_ticks):
             t = plant.time
@@ -89,6 +91,14 @@ def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
             D["est_v_H"][i] = est[est_slice["v_H"]]
             D["est_height"][i] = est[est_slice["height"]][0]
             D["stance"][i] = est[est_slice["stance"]]
+            D["est_com"][i] = est[est_slice["r_com"]][:2]
+            D["est_m_r"][i] = est[est_slice["m_r"]][0]
+            D["est_m_pyl"][i] = est[est_slice["m_pyl"]][0]
+            D["est_fz"][i] = est[est_slice["contact_fz"]]
+            D["s_flag"][i] = est[est_slice["s_flag"]][0]
+            D["force_mass"][i] = est[est_slice["force_mass"]][0]
+            D["truth_com"][i] = true_com()[:2]
+            D["truth_m_pyl"][i] = true_payload()
             D["command"][i] = command
             D["force_cmd_W"][i] = controller.mem[forces_slice].reshape(4, 3)
             D["tau"][i] = tau

@@ -64,7 +64,20 @@ def test_turn_completes():
 def test_com_offset_without_adaptation_drifts_but_stands(in_place):
     """Sec. III: an unknown CoM offset tilts the trunk and drives it sideways; no fall."""
     _, ref = in_place
-    _, m = run("trot-in-place", "duration=8", "plant.com_offset=[0.15, -0.08, 0.0]")
+    _, m = run("trot-in-place", "duration=8", "plant.com_offset=[0.15, -0.08, 0.0]",
+               "controller.adapt_com=false", "controller.identify_payload=false")
     assert not m["fell"]
     assert m["roll_deg"]["rms"] > 3 * ref["roll_deg"]["rms"]
     assert np.hypot(*m["velocity_mps"]["mean"]) > 0.1
+
+
+def test_com_offset_is_found_and_compensated():
+    """Sec. V-A: the CoM [0.15, -0.08] m is found online (eq. 17, 19-22) within 1 cm, and the
+    attitude and drift of the uncompensated baseline drop."""
+    log, m = run("trot-in-place", "duration=10", "plant.com_offset=[0.15, -0.08, 0.0]")
+    assert not m["fell"]
+    late = log["t"] > 8.0
+    err = np.abs(log["est_com"][late] - log["truth_com"][late])
+    assert np.median(err[:, 0]) < 0.01 and np.median(err[:, 1]) < 0.01, np.median(err, axis=0)
+    assert m["roll_deg"]["rms"] < 1.0 and m["pitch_deg"]["rms"] < 1.0
+    assert np.hypot(*m["velocity_mps"]["mean"]) < 0.05
