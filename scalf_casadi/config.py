@@ -82,6 +82,114 @@ class PlantConfig:
                              le=2000.0)
 
 
+# --------------------------------------------------------------------------------------------
+# Plant disturbances (Sec. V)
+#
+# Realised by the plant layer only (scalf_casadi/plant/: payload.py, pendulum.py, moving_load.py,
+# noise.py); the controller never sees these sections. Frame B = trunk frame at the trunk-box
+# centre (conventions.py); the trunk box is 1.36 x 0.57 x 0.25 m (Table 1, models/scalf3).
+
+TRUNK_HALF_LENGTH = 0.68
+"""Half the trunk length L_b / 2 (Table 1), m: the footprint bound on x in B."""
+TRUNK_HALF_WIDTH = 0.285
+"""Half the trunk width W_b / 2 (Table 1), m: the footprint bound on y in B."""
+PAYLOAD_RAMP_S = 0.2
+"""The payload mass ramps in (out) over this time after load_time (unload_time), s."""
+
+
+@dataclass(frozen=True)
+class PayloadConfig:
+    """Payload loaded into / unloaded from the cabin while trotting (Sec. V-E, eq. 23)."""
+
+    mass: float = spec(0.0, "payload mass m_pyl, kg (0 = no payload)", ge=0.0, le=500.0)
+    position: tuple[float, float] = spec(
+        (0.51, 0.20), "payload CoM [x, y] in the trunk frame B relative to the trunk centre, m "
+        "(the cabin of Sec. V-E; on the trunk's top face, z = +0.125 m); inside the trunk "
+        "footprint abs(x) <= 0.68, abs(y) <= 0.285", length=2, ge=-TRUNK_HALF_LENGTH,
+        le=TRUNK_HALF_LENGTH)
+    load_time: float = spec(0.0, "time the payload starts loading, s; 0 = loaded from the start "
+                            "(no ramp), otherwise its mass ramps in over 0.2 s", ge=0.0,
+                            le=3600.0)
+    unload_time: float = spec(-1.0, "time the payload starts unloading (mass ramps out over "
+                              "0.2 s), s; negative = never", le=3600.0)
+
+
+@dataclass(frozen=True)
+class PendulumImpact:
+    """One pendulum impact (Sec. V-A)."""
+
+    time: float = spec(1.0, "release time of the bob (from horizontal, at rest), s; it strikes "
+                       "about 0.5 s later", ge=0.0, le=3600.0)
+    direction: str = spec("left", "side of the trunk the bob comes FROM, in the trunk's heading "
+                          "frame H ('left' = +y, pushes the trunk to -y)",
+                          choices=("left", "right", "front", "back"))
+
+
+@dataclass(frozen=True)
+class PendulumConfig:
+    """Pendulum-bob impacts on the trunk side (Sec. V-A: 50 kg bob, 0.7 m string)."""
+
+    mass: float = spec(50.0, "bob mass, kg", gt=0.0, le=500.0)
+    length: float = spec(0.7, "string length, pivot to bob centre, m (strike speed "
+                         "sqrt(2 g L) = 3.7 m/s for 0.7 m)", ge=0.2, le=3.0)
+    impacts: tuple[PendulumImpact, ...] = spec(
+        (), "impacts, TOML array of tables [[pendulum.impacts]] with time and direction "
+        "(none by default)")
+
+
+@dataclass(frozen=True)
+class MovingLoadConfig:
+    """A load driven over the trunk through waypoints (the manipulator of Sec. V-D, Fig. 9)."""
+
+    enabled: bool = spec(False, "add the driven load (its 2-axis stage is not in the controller)")
+    mass: float = spec(50.0, "load mass, kg (added to the robot; the trunk mass is unchanged)",
+                       gt=0.0, le=500.0)
+    waypoints: tuple[tuple[float, float], ...] = spec(
+        ((0.0, 0.0), (0.4, 0.0), (0.4, 0.2), (-0.3, 0.2), (-0.3, -0.2), (0.0, 0.0)),
+        "load CoM waypoints [[x, y], ...] in the trunk frame B, m (default O-1-2-3-4-O of "
+        "Fig. 9, numbers chosen: the paper gives none); inside abs(x) <= 0.68, abs(y) <= 0.285",
+        ge=-TRUNK_HALF_LENGTH, le=TRUNK_HALF_LENGTH)
+    dwell: float = spec(5.0, "rest at each waypoint (first one from t = 0), s", ge=0.0,
+                        le=3600.0)
+    move_time: float = spec(3.0, "minimum-jerk move between waypoints, s", gt=0.0, le=3600.0)
+    height: float = spec(0.15, "load CoM above the trunk's top face, m", ge=0.0, le=1.0)
+
+
+@dataclass(frozen=True)
+class NoiseConfig:
+    """Gaussian sensor noise of Sec. V-C / Table 2 on foot positions and contact forces."""
+
+    position_std: float = spec(0.0, "std of the foot-position noise, per axis, B axes, m "
+                               "(realised as joint-angle noise J^-1 p_noise)", ge=0.0, le=0.05)
+    force_mean: float = spec(0.0, "mean of the contact-force noise, along z of B, per foot, N "
+                             "(realised as joint-torque noise -J^T f_noise)", ge=-2000.0,
+                             le=2000.0)
+    force_std: float = spec(0.0, "std of the contact-force noise, per axis, B axes, N", ge=0.0,
+                            le=2000.0)
+
+
+def _check_disturbances(cfg: Any) -> None:
+    """Cross-field rules of the disturbance sections (footprint, event order)."""
+    p = cfg.payload
+    if abs(p.position[1]) > TRUNK_HALF_WIDTH:
+        raise ConfigError(f"payload.position[1]: {p.position[1]!r} is outside the trunk "
+                          f"footprint (allowed: |y| <= {TRUNK_HALF_WIDTH})")
+    if p.unload_time >= 0.0 and p.unload_time < p.load_time + PAYLOAD_RAMP_S:
+        raise ConfigError(f"payload.unload_time: {p.unload_time!r} s must be negative (never) or "
+                          f">= load_time + {PAYLOAD_RAMP_S} s = {p.load_time + PAYLOAD_RAMP_S:g}")
+    w = cfg.moving_load.waypoints
+    if not w:
+        raise ConfigError("moving_load.waypoints: needs at least one [x, y] waypoint")
+    for i, (_, y) in enumerate(w):
+        if abs(y) > TRUNK_HALF_WIDTH:
+            raise ConfigError(f"moving_load.waypoints[{i}][1]: {y!r} is outside the trunk "
+                              f"footprint (allowed: |y| <= {TRUNK_HALF_WIDTH})")
+
+
+# --------------------------------------------------------------------------------------------
+# Controller
+
+
 @dataclass(frozen=True)
 class MpcWeights:
     """Diagonal state weights Q of eq. 9 (per horizon step) and the force weight R."""
@@ -162,6 +270,39 @@ class EstimatorConfig:
 
 
 @dataclass(frozen=True)
+class ComEstimatorConfig:
+    """Online CoM estimation (paper eq. 17 for c_y, eq. 19-22 for c_x)."""
+
+    k_py: float = spec(0.2, "eq. 17 gain on the lateral velocity error, m per (m/s) per s",
+                       ge=0.0, le=100.0)
+    k_dy: float = spec(0.02, "eq. 17 gain on the lateral acceleration error, m per (m/s^2) per s",
+                       ge=0.0, le=100.0)
+    k_px: float = spec(1.5e-3, "eq. 22 gain on the window sum N, m/s per count", ge=0.0, le=1.0)
+    k_dx: float = spec(1e-4, "eq. 22 gain on the change of N, m per count", ge=0.0, le=0.1)
+    window: int = spec(50, "sliding window of eq. 21, controller ticks", ge=1, le=200)
+    dead_zone: tuple[float, float] = spec((-25.0, 25.0), "[eta, xi] of eq. 19, N", length=2,
+                                          ge=-5000.0, le=5000.0)
+    force_threshold: float = spec(200.0, "F_th of eq. 20: both stance feet above it, N",
+                                  ge=0.0, le=5000.0)
+
+
+@dataclass(frozen=True)
+class PayloadIdConfig:
+    """Robot mass and payload identification (paper eq. 23-24)."""
+
+    samples: int = spec(1000, "n of eq. 24: CoM samples in the least squares, ticks", ge=10,
+                        le=100000)
+    cabin_position: tuple[float, float] = spec((0.51, 0.20), "c_pyl: the cabin, frame B, m",
+                                               length=2, ge=-0.7, le=0.7)
+    detect_mass: float = spec(10.0, "a load/unload is a change of the supported mass beyond "
+                              "this, kg", gt=0.0, le=1000.0)
+    settle_time: float = spec(3.0, "wait after a detection before sampling the CoM, s", ge=0.0,
+                              le=60.0)
+    stand_window: float = spec(0.3, "end of the four-foot stand over which m_r is measured, s",
+                               gt=0.0, le=60.0)
+
+
+@dataclass(frozen=True)
 class ControllerConfig:
     """The controller (reads sensors only)."""
 
@@ -173,7 +314,11 @@ class ControllerConfig:
                          le=0.85)
     trunk_mass: float = spec(300.0, "trunk mass m_r the controller assumes, kg", gt=0.0,
                              le=2000.0)
+    adapt_com: bool = spec(True, "estimate the CoM online and compensate it (eq. 17-22, 10, 18)")
+    identify_payload: bool = spec(True, "measure m_r and identify payloads (eq. 23-24)")
     mpc: MpcConfig = section(MpcConfig)
+    com: ComEstimatorConfig = section(ComEstimatorConfig)
+    payload_id: PayloadIdConfig = section(PayloadIdConfig)
     gait: GaitConfig = section(GaitConfig)
     swing: SwingConfig = section(SwingConfig)
     stand: StandConfig = section(StandConfig)
@@ -190,6 +335,10 @@ class ScenarioConfig:
     seed: int = spec(0, "seed of every random draw of the run", ge=0)
     command: CommandConfig = section(CommandConfig)
     plant: PlantConfig = section(PlantConfig)
+    payload: PayloadConfig = section(PayloadConfig)
+    pendulum: PendulumConfig = section(PendulumConfig)
+    moving_load: MovingLoadConfig = section(MovingLoadConfig)
+    noise: NoiseConfig = section(NoiseConfig)
     controller: ControllerConfig = section(ControllerConfig)
 
 
@@ -201,7 +350,11 @@ def _type_name(tp: Any) -> str:
     origin = typing.get_origin(tp)
     if origin is tuple:
         args = typing.get_args(tp)
+        if args[-1] is Ellipsis:
+            return f"a list (each {_type_name(args[0])})"
         return f"an array of {len(args)} {_type_name(args[0])}s"
+    if dataclasses.is_dataclass(tp):
+        return "a table"
     return {float: "number", int: "integer", str: "string", bool: "boolean"}.get(tp, str(tp))
 
 
@@ -226,10 +379,17 @@ def _check_value(key: str, value: Any, tp: Any, meta: dict) -> Any:
     origin = typing.get_origin(tp)
     if origin is tuple:
         args = typing.get_args(tp)
+        if args[-1] is Ellipsis:  # tuple[X, ...]: a list of any length, each element an X
+            if not isinstance(value, (list, tuple)):
+                raise ConfigError(f"{key}: expected {_type_name(tp)}, got {value!r}")
+            return tuple(_check_value(f"{key}[{i}]", v, args[0], meta)
+                         for i, v in enumerate(value))
         if not isinstance(value, (list, tuple)) or len(value) != len(args):
             raise ConfigError(f"{key}: expected {_type_name(tp)}, got {value!r}")
-        return tuple(_check_number(f"{key}[{i}]", v, a, meta) for i, (v, a) in
+        return tuple(_check_value(f"{key}[{i}]", v, a, meta) for i, (v, a) in
                      enumerate(zip(value, args)))
+    if dataclasses.is_dataclass(tp):  # an element of a list of tables
+        return _build(tp, value, f"{key}.")
     if tp is bool:
         if not isinstance(value, bool):
             raise ConfigError(f"{key}: expected true or false, got {value!r}")
@@ -270,6 +430,7 @@ def _build(cls: type, data: dict, prefix: str = "") -> Any:
 def _check_defaults(cfg: Any, prefix: str = "") -> None:
     """Check cross-field rules that single fields cannot express."""
     if isinstance(cfg, ScenarioConfig):
+        _check_disturbances(cfg)
         period = 1.0 / cfg.controller.rate_hz
         ratio = period / cfg.plant.timestep
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
@@ -364,8 +525,9 @@ def to_dict(cfg: Any) -> dict:
         v = getattr(cfg, f.name)
         if dataclasses.is_dataclass(v):
             out[f.name] = to_dict(v)
-        elif isinstance(v, tuple):
-            out[f.name] = list(v)
+        elif isinstance(v, tuple):  # vectors, lists of vectors, lists of tables
+            out[f.name] = [to_dict(x) if dataclasses.is_dataclass(x) else
+                           list(x) if isinstance(x, tuple) else x for x in v]
         else:
             out[f.name] = v
     return out
@@ -385,4 +547,15 @@ def describe(cls: type = ScenarioConfig, prefix: str = "") -> list[tuple[str, An
             rows += describe(hints[f.name], f"{prefix}{f.name}.")
         else:
             rows.append((prefix + f.name, f.default, f.metadata.get("doc", "")))
+            element = list_element_section(hints[f.name])
+            if element is not None:
+                rows += describe(element, f"{prefix}{f.name}[].")
     return rows
+
+
+def list_element_section(tp: Any) -> type | None:
+    """The section type of a list-of-tables field (``tuple[Section, ...]``), else None."""
+    args = typing.get_args(tp) if typing.get_origin(tp) is tuple else ()
+    if len(args) == 2 and args[1] is Ellipsis and dataclasses.is_dataclass(args[0]):
+        return args[0]
+    return None

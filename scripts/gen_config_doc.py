@@ -34,6 +34,8 @@ def _sections(cls: type = C.ScenarioConfig, prefix: str = "") -> list[tuple[str,
     for f in dataclasses.fields(cls):
         if dataclasses.is_dataclass(hints[f.name]):
             out += _sections(hints[f.name], f"{prefix}{f.name}.")
+        elif (element := C.list_element_section(hints[f.name])) is not None:
+            out += _sections(element, f"{prefix}{f.name}[].")  # each table of a list
     return out
 
 
