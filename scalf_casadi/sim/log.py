@@ -27,6 +27,7 @@ truth_m_pyl        (N,)      kg      payload on the robot (MuJoCo)
 est_fz             (N, 4)    N       vertical foot forces the controller senses (J^-T tau)
 s_flag             (N,)      1       S_flag of eq. 19
 force_mass         (N,)      kg      half-cycle mean vertical force / g (load detection)
+pyl_detected_at    (N,)      s       time of the controller's last load/unload detection (-1)
 tick_us            (N,)      us      wall time of the controller tick (MPC included)
 plant_us           (N,)      us      wall time of the plant step
 mpc_t              (M,)      s       time of each MPC solve
@@ -50,7 +51,7 @@ CHANNELS: dict[str, tuple[int, ...]] = {
     "truth_height": (), "truth_fz": (4,), "est_rpy": (3,), "est_v_H": (3,), "est_height": (),
     "command": (3,), "stance": (4,), "force_cmd_W": (4, 3), "tau": (12,), "est_com": (2,),
     "truth_com": (2,), "est_m_r": (), "est_m_pyl": (), "truth_m_pyl": (), "est_fz": (4,),
-    "s_flag": (), "force_mass": (), "tick_us": (),
+    "s_flag": (), "force_mass": (), "pyl_detected_at": (), "tick_us": (),
     "plant_us": (),
 }
 """Per-tick channels and the shape of one row."""

@@ -97,6 +97,7 @@ def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
             D["est_fz"][i] = est[est_slice["contact_fz"]]
             D["s_flag"][i] = est[est_slice["s_flag"]][0]
             D["force_mass"][i] = est[est_slice["force_mass"]][0]
+            D["pyl_detected_at"][i] = est[est_slice["detected_at"]][0]
             D["truth_com"][i] = true_com()[:2]
             D["truth_m_pyl"][i] = true_payload()
             D["command"][i] = command

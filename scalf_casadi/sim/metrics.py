@@ -153,7 +153,57 @@ def compute_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
         "plant_step_us": _timing(log["plant_us"]),
         "estimation_error": {"velocity_rms_mps": _floats(_rms(ev_xy, axis=0)),
                              "height_rms_m": _floats(_rms(eh))},
+        "com": com_metrics(log),
+        "payload": payload_metrics(log),
     }
+
+
+COM_WINDOW_S = 2.0
+"""The CoM error is the median |error| per axis over the last 2 s of the run."""
+COM_TOLERANCE_M = 0.01
+"""Convergence: both axes within 1 cm of the truth from then to the end."""
+COM_CHANGE_M = 1e-4
+"""A move of the true CoM beyond this between ticks restarts the convergence clock."""
+
+
+def com_metrics(log: RunLog) -> dict:
+    """``com`` = {true_m, estimate_m, error_cm, convergence_time_s} (see the issue's spec).
+
+    ``convergence_time_s`` counts from the start of the run, or from the last change of the
+    true CoM; it is the time after which both axes stay within :data:`COM_TOLERANCE_M` of the
+    truth to the end (None if never).
+    """
+    t = log["t"]
+    if t.size == 0 or "est_com" not in log.data:
+        return {"true_m": [NAN, NAN], "estimate_m": [NAN, NAN], "error_cm": [NAN, NAN],
+                "convergence_time_s": NAN}
+    est, true = log["est_com"], log["truth_com"]
+    late = t >= t[-1] - COM_WINDOW_S
+    err = np.abs(est - true)
+    moved = np.flatnonzero(np.any(np.abs(np.diff(true, axis=0)) > COM_CHANGE_M, axis=1))
+    t_change = float(t[moved[-1] + 1]) if moved.size else 0.0
+    outside = np.flatnonzero(np.any(err > COM_TOLERANCE_M, axis=1))
+    if outside.size == 0:
+        conv = 0.0
+    elif outside[-1] == t.size - 1:
+        conv = NAN
+    else:
+        conv = max(float(t[outside[-1] + 1]) - t_change, 0.0)
+    return {"true_m": _floats(true[-1]), "estimate_m": _floats(np.median(est[late], axis=0)),
+            "error_cm": _floats(100.0 * np.median(err[late], axis=0)),
+            "convergence_time_s": conv}
+
+
+def payload_metrics(log: RunLog) -> dict:
+    """``payload`` = {true_kg, estimate_kg, error_pct, detected_at_s} at the end of the run."""
+    t = log["t"]
+    if t.size == 0 or "est_m_pyl" not in log.data:
+        return {"true_kg": NAN, "estimate_kg": NAN, "error_pct": NAN, "detected_at_s": NAN}
+    true, est = float(log["truth_m_pyl"][-1]), float(log["est_m_pyl"][-1])
+    detected = log["pyl_detected_at"][-1] if "pyl_detected_at" in log.data else NAN
+    return {"true_kg": true, "estimate_kg": est,
+            "error_pct": 100.0 * abs(est - true) / true if true > 0 else NAN,
+            "detected_at_s": float(detected) if detected >= 0 else NAN}
 
 
 def nan_to_none(v: Any) -> Any:
