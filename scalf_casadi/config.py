@@ -290,6 +290,10 @@ class ComEstimatorConfig:
 class PayloadIdConfig:
     """Robot mass and payload identification (paper eq. 23-24)."""
 
+    method: str = spec("impulse", "'com-shift': eq. 24, least squares on the shift of the CoM "
+                       "estimate (the paper's); 'impulse': the vertical impulse over the same n "
+                       "samples (beyond the paper: independent of the CoM estimate's error)",
+                       choices=("com-shift", "impulse"))
     samples: int = spec(1000, "n of eq. 24: CoM samples in the least squares, ticks", ge=10,
                         le=100000)
     cabin_position: tuple[float, float] = spec((0.51, 0.20), "c_pyl: the cabin, frame B, m",

@@ -74,6 +74,7 @@ CTRL_PARAMS = Layout("controller_params", [
     Field("detect_mass", 1, "kg", "load/unload detection threshold"),
     Field("settle_time", 1, "s", "wait before sampling the CoM"),
     Field("stand_window", 1, "s", "m_r measured over the end of the stand"),
+    Field("pyl_method", 1, "", "0: eq. 24 least squares on the CoM shift; 1: vertical impulse"),
 ])
 """Gains and robot constants of the tick (FMU parameters)."""
 
@@ -107,6 +108,10 @@ MEMORY = Layout("controller_memory", [
     Field("s_n", 1, "ticks", "samples in the sums"),
     Field("detected_at", 1, "s", "time of the last load/unload detection (-1 none)"),
     Field("vz_start", 1, "m/s", "vertical velocity at the start of the half-cycle"),
+    Field("c_hist", 6, "m", "CoM estimate at the last three touchdowns (newest first), B"),
+    Field("imp_sum", 1, "N s", "vertical impulse over the collection window (impulse mode)"),
+    Field("vz_col_start", 1, "m/s", "vertical velocity when the collection started"),
+    Field("m_ref", 1, "kg", "trotting average of the half-cycle masses (0: use m_r)"),
 ])
 """Everything the controller remembers from one tick to the next."""
 
@@ -149,7 +154,8 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         window=cfg.com.window, dead_zone=cfg.com.dead_zone,
         force_threshold=cfg.com.force_threshold, pyl_samples=cfg.payload_id.samples,
         cabin=cfg.payload_id.cabin_position, detect_mass=cfg.payload_id.detect_mass,
-        settle_time=cfg.payload_id.settle_time, stand_window=cfg.payload_id.stand_window))
+        settle_time=cfg.payload_id.settle_time, stand_window=cfg.payload_id.stand_window,
+        pyl_method=float(cfg.payload_id.method == "impulse")))
 
 
 def initial_memory(cfg: ControllerConfig) -> np.ndarray:
@@ -276,7 +282,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
 _ESTIMATOR_MEMORY = ("r_com", "m_pyl", "com_window", "com_index", "com_n", "m_r", "m_r_sum",
                      "m_r_count", "fz_sum", "fz_count", "force_mass", "force_ref", "detections",
                      "pyl_state", "pyl_sign", "pyl_timer", "c_old", "s_ab", "s_aa", "s_n",
-                     "detected_at", "vz_start")
+                     "detected_at", "vz_start", "c_hist", "imp_sum", "vz_col_start", "m_ref")
 
 
 def _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd_v, t, touchdown, contact_forces):
@@ -324,10 +330,16 @@ def _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd_v, t, touchdown, contac
     detections = ca.if_else(complete, ca.if_else(beyond, M["detections"] + 1, 0),
                             M["detections"])
     state = M["pyl_state"]
+    # Trotting reference of the supported mass: a slow average of the half-cycle masses while
+    # nothing is being identified (the baseline the impulse mode subtracts).
+    m_ref = ca.if_else(M["m_ref"] > 0, M["m_ref"], m_r)
+    m_ref_next = ca.if_else(ca.logic_and(ca.logic_and(complete, state < 0.5), 1 - beyond),
+                            m_ref + 0.2 * (force_mass - m_ref), m_ref)
     detect = ca.logic_and(ca.logic_and(complete, detections >= 2),
                           ca.logic_and(state < 0.5, ident))
 
-    # Identification (eq. 24) from running sums.
+    # Identification (eq. 24) from running sums. c_old is the estimate three touchdowns ago:
+    # detection needs two loaded half-cycles, and the estimate starts moving with the load.
     settling, collecting = state == SETTLING, state == COLLECTING
     timer = ca.if_else(detect, 0, M["pyl_timer"] + dt)
     m_before = m_r + M["m_pyl"]
@@ -337,12 +349,16 @@ def _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd_v, t, touchdown, contac
     s_aa = ca.if_else(detect, 0, M["s_aa"] + collecting * ca.dot(a, a))
     s_n = ca.if_else(detect, 0, M["s_n"] + collecting)
     finish = ca.logic_and(collecting, s_n >= P["pyl_samples"])
-    m_new = s_ab / ca.fmax(s_aa, 1e-12)
+    # "impulse" mode (beyond the paper): the same n samples, weighed by their vertical impulse.
+    start = ca.logic_and(settling, timer >= P["settle_time"])
+    imp = ca.if_else(start, 0, M["imp_sum"] + collecting * fz_total * dt)
+    vz0 = ca.if_else(start, v_z, M["vz_col_start"])
+    m_impulse = imp / (GRAVITY * ca.fmax(s_n, 1) * dt + (v_z - vz0)) - m_ref
+    m_new = ca.if_else(P["pyl_method"] > 0.5, m_impulse, s_ab / ca.fmax(s_aa, 1e-12))
     m_new = ca.if_else(M["pyl_sign"] > 0, ca.fmax(m_new, 0), ca.fmin(m_new, 0))   # eq. 24
     m_pyl = ca.if_else(finish, M["m_pyl"] + m_new, M["m_pyl"])
     new_state = ca.if_else(detect, SETTLING,
-                           ca.if_else(ca.logic_and(settling, timer >= P["settle_time"]),
-                                      COLLECTING, ca.if_else(finish, IDLE, state)))
+                           ca.if_else(start, COLLECTING, ca.if_else(finish, IDLE, state)))
     return dict(
         r_com=ca.vertcat(c_xy, 0), m_pyl=m_pyl, com_window=cx.window, com_index=cx.index,
         com_n=cx.n_sum, m_r=m_r, m_r_sum=m_r_sum, m_r_count=m_r_count, fz_sum=fz_sum,
@@ -350,9 +366,11 @@ def _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd_v, t, touchdown, contac
         force_ref=ca.if_else(finish, force_mass, force_ref),
         detections=ca.if_else(detect, 0, detections), pyl_state=new_state,
         pyl_sign=ca.if_else(detect, ca.sign(change), M["pyl_sign"]), pyl_timer=timer,
-        c_old=ca.if_else(detect, c_xy, M["c_old"]), s_ab=s_ab, s_aa=s_aa, s_n=s_n,
+        c_old=ca.if_else(detect, M["c_hist"][4:6], M["c_old"]), s_ab=s_ab, s_aa=s_aa, s_n=s_n,
+        c_hist=ca.if_else(touchdown, ca.vertcat(c_xy, M["c_hist"][0:4]), M["c_hist"]),
         detected_at=ca.if_else(detect, t, M["detected_at"]), contact_fz=fz, s_flag=cx.s_flag,
-        vz_start=ca.if_else(touchdown, v_z, M["vz_start"]))
+        vz_start=ca.if_else(touchdown, v_z, M["vz_start"]), imp_sum=imp, vz_col_start=vz0,
+        m_ref=ca.if_else(finish, m_ref + m_new, m_ref_next))
 
 
 def _stance_of_pair(pair) -> list:

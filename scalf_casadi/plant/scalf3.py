@@ -1,7 +1,9 @@
 """MuJoCo plant of Scalf-III: model assembly, the sensor frame, and ground truth for metrics.
 
 The controller sees only :meth:`Scalf3Plant.sensors` (layout ``signals.SENSORS``); everything
-under :meth:`Scalf3Plant.truth` is for metrics and plots. MuJoCo indices are looked up by name.
+under :meth:`Scalf3Plant.truth` and the ``true_*`` methods is for metrics and plots. MuJoCo indices
+are looked up by name. The disturbances of Sec. V (payload, pendulum impacts, moving load, sensor
+noise; :mod:`scalf_casadi.plant.disturbances`) are driven by :meth:`Scalf3Plant.step` itself.
 """
 
 from __future__ import annotations
@@ -14,8 +16,13 @@ import math
 import mujoco
 import numpy as np
 
-from scalf_casadi.config import MODEL_DIR, PlantConfig
+from scalf_casadi.config import MODEL_DIR, PlantConfig, ScenarioConfig
 from scalf_casadi.conventions import ACTUATOR_NAMES, FOOT_NAMES, JOINT_NAMES, LEGS
+from scalf_casadi.plant.disturbances import Disturbances, build_model
+from scalf_casadi.plant.moving_load import MovingLoad
+from scalf_casadi.plant.noise import SensorNoise
+from scalf_casadi.plant.payload import Payload
+from scalf_casadi.plant.pendulum import Pendulum
 from scalf_casadi.signals import SENSORS
 
 _SENSOR_BLOCKS = {
@@ -56,11 +63,19 @@ class Truth:
 
 
 class Scalf3Plant:
-    """The simulated robot. ``step(tau)`` advances one physics step with joint torques ``tau``."""
+    """The simulated robot. ``step(tau)`` advances one physics step with joint torques ``tau``.
 
-    def __init__(self, cfg: PlantConfig) -> None:
+    Args:
+        cfg: the plant section.
+        disturbances: the Sec. V disturbances (default: none; the scene is then unchanged).
+        seed: seed of the sensor noise (the scenario ``seed``).
+    """
+
+    def __init__(self, cfg: PlantConfig, disturbances: Disturbances | None = None,
+                 seed: int = 0) -> None:
         self.cfg = cfg
-        self.model = mujoco.MjModel.from_xml_path(str(scene_path(cfg.scene)))
+        self.disturbances = dist = disturbances or Disturbances()
+        self.model = build_model(scene_path(cfg.scene), dist)
         m = self.model
         m.opt.timestep = cfg.timestep
         self.trunk_id = m.body("trunk").id
@@ -87,7 +102,19 @@ class Scalf3Plant:
             idx[SENSORS.slice(block)] = adrs
         self._sensor_index = idx
         self.data = mujoco.MjData(m)
+        self.payload = Payload(dist.payload, m) if dist.has_payload else None
+        self.moving_load = MovingLoad(dist.moving_load, m) if dist.has_moving_load else None
+        self.pendulum = Pendulum(dist.pendulum, m, self.trunk_id) if dist.has_pendulum else None
+        noise = SensorNoise(dist.noise, m, self.trunk_id, seed)
+        self.noise = noise if noise.active else None
+        self._events = [p for p in (self.payload, self.moving_load, self.pendulum) if p]
+        self._noise_sample: np.ndarray | None = None
         self.reset()
+
+    @classmethod
+    def from_scenario(cls, cfg: ScenarioConfig) -> Scalf3Plant:
+        """The plant of a scenario: ``cfg.plant``, its disturbances, noise seeded by ``seed``."""
+        return cls(cfg.plant, Disturbances.from_scenario(cfg), seed=cfg.seed)
 
     @property
     def time(self) -> float:
@@ -96,16 +123,65 @@ class Scalf3Plant:
     def reset(self) -> None:
         """Put the robot in the ``home`` keyframe, at rest."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
+        for event in self._events:
+            event.reset(self.data)
+        if self.noise is not None:
+            self.noise.reset()
+        self._noise_sample = None
         mujoco.mj_forward(self.model, self.data)
 
     def sensors(self) -> np.ndarray:
-        """The sensor frame (layout ``SENSORS``), what a real robot would deliver."""
-        return self.data.sensordata[self._sensor_index]
+        """The sensor frame (layout ``SENSORS``), what a real robot would deliver.
+
+        With ``noise`` configured, the q and tau blocks carry the Table 2 noise
+        (:mod:`scalf_casadi.plant.noise`), drawn once per physics step: calls between two steps
+        return the same frame.
+        """
+        frame = self.data.sensordata[self._sensor_index]
+        if self.noise is None:
+            return frame
+        if self._noise_sample is None:
+            self._noise_sample = self.noise.draw(self.data)
+        return frame + self._noise_sample
 
     def step(self, tau: np.ndarray) -> None:
-        """Apply joint torques (12, N m, order of ``conventions.JOINT_NAMES``) for one step."""
+        """Apply joint torques (12, N m, order of ``conventions.JOINT_NAMES``) for one step.
+
+        The disturbances' time-based events (payload mass, load servo targets, bob release and
+        removal) are applied at the time the step starts.
+        """
         self.data.ctrl[self.actuator_ids] = tau
+        for event in self._events:
+            event.update(self.data)
         mujoco.mj_step(self.model, self.data)
+        self._noise_sample = None
+
+    def true_payload_mass(self) -> float:
+        """Payload mass loaded now (during a 0.2 s ramp: the ramped value), kg."""
+        return self.payload.mass() if self.payload is not None else 0.0
+
+    def true_supported_mass(self) -> float:
+        """Mass the legs carry besides their own: trunk + payload + moving load, kg."""
+        load = self.moving_load.mass if self.moving_load is not None else 0.0
+        return float(self.model.body_mass[self.trunk_id]) + self.true_payload_mass() + load
+
+    def true_com_B(self) -> np.ndarray:
+        """CoM (3,) of trunk + payload + moving load in B, relative to the trunk centre, m.
+
+        The legs (4 x 1 kg) and the pendulum bobs are excluded. With neither payload nor load it
+        is ``plant.com_offset``.
+        """
+        m = self.model
+        mass = [float(m.body_mass[self.trunk_id])]
+        pos = [m.body_ipos[self.trunk_id]]
+        if self.payload is not None:
+            mass.append(self.payload.mass())
+            pos.append(self.payload.p_B)
+        if self.moving_load is not None:
+            mass.append(self.moving_load.mass)
+            pos.append(self.moving_load.com_B(self.data))
+        w = np.asarray(mass)
+        return (w @ np.asarray(pos)) / w.sum()
 
     def foot_forces_z(self) -> np.ndarray:
         """Vertical contact force on each foot (4,), N (world z; flat floor)."""
@@ -126,8 +202,13 @@ class Scalf3Plant:
         return fz
 
     def trunk_touches_floor(self) -> bool:
+        """Whether the trunk box touches the floor (a fall; pendulum hits do not count)."""
         n = self.data.ncon
-        return bool(n) and bool(np.any(self.data.contact.geom[:n] == self.trunk_geom))
+        if not n:
+            return False
+        g = self.data.contact.geom[:n]
+        return bool(np.any(((g[:, 0] == self.trunk_geom) & (g[:, 1] == self.floor_geom))
+                           | ((g[:, 1] == self.trunk_geom) & (g[:, 0] == self.floor_geom))))
 
     def truth(self) -> Truth:
         """Ground truth now (not for the controller)."""

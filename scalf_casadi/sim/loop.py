@@ -47,7 +47,7 @@ def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
     Raises:
         SimulationError: on an unexpected exception, carrying the partial log.
     """
-    plant = Scalf3Plant(cfg.plant)
+    plant = Scalf3Plant.from_scenario(cfg)
     controller = Controller(ControllerProblem.from_config(cfg.controller))
     substeps = round(1.0 / cfg.controller.rate_hz / cfg.plant.timestep)
     dt_ctrl = substeps * cfg.plant.timestep
