@@ -31,7 +31,8 @@ from scalf_casadi.control.stand import distribute_wrench, stand_wrench
 from scalf_casadi.control.swing import landing_point, swing_reference, virtual_model_force
 from scalf_casadi.conventions import GRAVITY, N_JOINTS, N_LEGS, TROT_PAIRS
 from scalf_casadi.estimation.com import WINDOW_MAX, clamp_com, update_c_x, update_c_y
-from scalf_casadi.estimation.payload import COLLECTING, IDLE, SETTLING
+from scalf_casadi.estimation.payload import (COLLECTING, IDLE, SETTLING, eq24_solution,
+                                             eq24_terms)
 from scalf_casadi.estimation.state_estimator import estimate_trunk, odometry_trust
 from scalf_casadi.kinematics.leg import contact_forces_from_torques, leg_kinematics_function
 from scalf_casadi.kinematics.robot import RobotDescription, load_robot
@@ -343,10 +344,9 @@ def _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd_v, t, touchdown, contac
     settling, collecting = state == SETTLING, state == COLLECTING
     timer = ca.if_else(detect, 0, M["pyl_timer"] + dt)
     m_before = m_r + M["m_pyl"]
-    a = c_xy - P["cabin"]
-    b = m_before * (M["c_old"] - c_xy)
-    s_ab = ca.if_else(detect, 0, M["s_ab"] + collecting * ca.dot(a, b))
-    s_aa = ca.if_else(detect, 0, M["s_aa"] + collecting * ca.dot(a, a))
+    ab, aa = eq24_terms(c_xy, M["c_old"], P["cabin"], m_before)
+    s_ab = ca.if_else(detect, 0, M["s_ab"] + collecting * ab)
+    s_aa = ca.if_else(detect, 0, M["s_aa"] + collecting * aa)
     s_n = ca.if_else(detect, 0, M["s_n"] + collecting)
     finish = ca.logic_and(collecting, s_n >= P["pyl_samples"])
     # "impulse" mode (beyond the paper): the same n samples, weighed by their vertical impulse.
@@ -354,8 +354,9 @@ def _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd_v, t, touchdown, contac
     imp = ca.if_else(start, 0, M["imp_sum"] + collecting * fz_total * dt)
     vz0 = ca.if_else(start, v_z, M["vz_col_start"])
     m_impulse = imp / (GRAVITY * ca.fmax(s_n, 1) * dt + (v_z - vz0)) - m_ref
-    m_new = ca.if_else(P["pyl_method"] > 0.5, m_impulse, s_ab / ca.fmax(s_aa, 1e-12))
-    m_new = ca.if_else(M["pyl_sign"] > 0, ca.fmax(m_new, 0), ca.fmin(m_new, 0))   # eq. 24
+    m_shift = eq24_solution(s_ab, s_aa, M["pyl_sign"])
+    m_imp = ca.if_else(M["pyl_sign"] > 0, ca.fmax(m_impulse, 0), ca.fmin(m_impulse, 0))
+    m_new = ca.if_else(P["pyl_method"] > 0.5, m_imp, m_shift)
     m_pyl = ca.if_else(finish, M["m_pyl"] + m_new, M["m_pyl"])
     new_state = ca.if_else(detect, SETTLING,
                            ca.if_else(start, COLLECTING, ca.if_else(finish, IDLE, state)))

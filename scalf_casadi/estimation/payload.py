@@ -19,3 +19,24 @@ from __future__ import annotations
 
 IDLE, SETTLING, COLLECTING = 0, 1, 2
 """States of the identification."""
+
+import casadi as ca
+
+
+def eq24_terms(c_j, c_old, c_pyl, m_before):
+    """Per-sample terms (a.b, a.a) of eq. 24 with a = c_j - c_pyl, b = m_before (c_old - c_j).
+
+    Args:
+        c_j: (2,) CoM estimate now, B, m. c_old: (2,) estimate before the event, m.
+        c_pyl: (2,) cabin position, m. m_before: supported mass before the event, kg.
+    """
+    a = c_j - c_pyl
+    b = m_before * (c_old - c_j)
+    return ca.dot(a, b), ca.dot(a, a)
+
+
+def eq24_solution(s_ab, s_aa, sign):
+    """Least-squares payload of eq. 24 from the running sums, with its sign constraint:
+    ``max(m, 0)`` for a load (sign > 0), ``min(m, 0)`` for an unload, kg."""
+    m = s_ab / ca.fmax(s_aa, 1e-12)
+    return ca.if_else(sign > 0, ca.fmax(m, 0), ca.fmin(m, 0))

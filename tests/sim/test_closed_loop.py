@@ -81,3 +81,26 @@ def test_com_offset_is_found_and_compensated():
     assert np.median(err[:, 0]) < 0.01 and np.median(err[:, 1]) < 0.01, np.median(err, axis=0)
     assert m["roll_deg"]["rms"] < 1.0 and m["pitch_deg"]["rms"] < 1.0
     assert np.hypot(*m["velocity_mps"]["mean"]) < 0.05
+
+
+def test_payload_loaded_while_trotting_is_identified():
+    """Sec. V-E: a 60 kg payload put into the cabin while trotting is detected within 1 s and
+    identified within 10 %; the gait never stops."""
+    log, m = run("payload", "duration=17")
+    assert not m["fell"]
+    assert m["payload"]["error_pct"] < 10.0, m["payload"]
+    assert 0.0 <= m["payload"]["detected_at_s"] - 10.0 <= 1.0
+    stance = log["stance"][log["t"] > 1.0]
+    assert np.all(np.abs(np.diff(stance, axis=0)).sum(axis=0) > 20)  # every leg keeps stepping
+
+
+def test_pendulum_impacts_are_survived():
+    """Sec. V-A: 50 kg bob from 0.7 m, lateral and longitudinal hits; no fall, and the CoM
+    estimate is back within 1 cm of the truth 3 s after the last hit."""
+    log, m = run("pendulum")
+    assert not m["fell"]
+    last_hit = 14.0 + 0.5  # the scenario's last release plus the bob's fall (~0.5 s)
+    t = log["t"]
+    back = t > last_hit + 3.0
+    err = np.abs(log["est_com"][back] - log["truth_com"][back])
+    assert np.median(err, axis=0).max() < 0.01, np.median(err, axis=0)
