@@ -1,4 +1,4 @@
-"""Command line: ``scalf list | run | bench | plot``.
+"""Command line: ``scalf list | run | bench | plot | reproduce``.
 
 ``scalf list``
     The shipped scenarios (``scenarios/*.toml``) with their descriptions.
@@ -11,6 +11,12 @@
     budgets below. Writes no files.
 ``scalf plot LOG.npz [--out DIR]``
     Re-plot a saved log (into the log's folder by default).
+``scalf reproduce [--out DIR] [--workers N] [--scheduler ADDRESS] [--quiet]``
+    Run every experiment of the paper's Sec. V (``report/experiments.py``) in parallel on Dask
+    (a local cluster of N worker processes, 2 by default, or the existing scheduler at ADDRESS)
+    and write ``DIR/report.md``, ``DIR/summary.json`` and the figures, side by side with the
+    paper's numbers; ``DIR`` defaults to ``results/reproduce``. A run that fails is reported in
+    the report; the command still exits 0 once the report is written.
 
 Exit codes: 0 success; 1 the simulation failed (partial results are still written); 2 bad input
 (a configuration error, a malformed ``--set``, a missing file, an unwritable output folder),
@@ -99,6 +105,7 @@ def _write_results(log: Any, cfg: Any, out: Path, strict: bool = True) -> tuple[
     are collected instead of raised.
     """
     from scalf_casadi.report.plots import plot_run
+    from scalf_casadi.report.run_report import write_run_report
     from scalf_casadi.sim.metrics import compute_metrics, write_metrics
 
     metrics = None
@@ -118,6 +125,8 @@ def _write_results(log: Any, cfg: Any, out: Path, strict: bool = True) -> tuple[
     if metrics is not None:
         attempt("metrics.json", lambda: write_metrics(metrics, out / "metrics.json"))
     attempt("plots", lambda: plot_run(log, out, name=cfg.name))
+    if metrics is not None:
+        attempt("report.md", lambda: write_run_report(metrics, cfg, out))
     return metrics, failures
 
 
@@ -275,6 +284,31 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    if args.scheduler is not None and args.workers is not None:
+        raise UsageError("--workers and --scheduler exclude each other (the workers of an "
+                         "existing scheduler are its own)")
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise UsageError("--scheduler needs an address such as tcp://127.0.0.1:8786")
+    out = _prepare_out_dir(Path(args.out))
+    try:
+        from scalf_casadi.report.reproduce import reproduce
+    except ImportError as e:
+        raise RunFailure(f"the reproduction needs dask[distributed] ({_one_line(e)})") from None
+    try:
+        reproduce(out, workers=args.workers, scheduler=args.scheduler,
+                  progress=not args.quiet, log=None if args.quiet else print)
+    except KeyboardInterrupt:
+        raise RunFailure("interrupted", code=130) from None
+    except OSError as e:  # e.g. an unreachable scheduler
+        raise RunFailure(f"reproduction failed: {_one_line(e)}") from None
+    if args.quiet:
+        print(f"wrote {out / 'report.md'}")
+    return 0
+
+
 def _log_name(path: Path) -> str:
     """Scenario name of a saved log: from the config.toml beside it, else the folder name."""
     import tomllib
@@ -316,6 +350,17 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("log", metavar="LOG.npz", help="log written by 'scalf run'")
     s.add_argument("--out", metavar="DIR", help="output folder (default: the log's folder)")
     s.set_defaults(func=_cmd_plot)
+
+    s = sub.add_parser("reproduce", help="run the paper's Sec. V experiments on Dask and write "
+                       "the report")
+    s.add_argument("--out", metavar="DIR", default="results/reproduce",
+                   help="output folder (default results/reproduce)")
+    s.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes of the local Dask cluster (default 2)")
+    s.add_argument("--scheduler", metavar="ADDRESS",
+                   help="address of an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    s.add_argument("--quiet", action="store_true", help="no progress bar or status lines")
+    s.set_defaults(func=_cmd_reproduce)
     return p
 
 
