@@ -2,13 +2,21 @@
 
 PYTHON ?= python
 
-.PHONY: bootstrap run test
+.PHONY: bootstrap run test reproduce report
 
 bootstrap:
 	$(PYTHON) -m pip install -e ".[test]"
 
 run: bootstrap
-	scalf run trot-forward --out results/trot-forward
+	$(PYTHON) -m scalf_casadi.cli run com-offset --out results/com-offset
 
 test: bootstrap
 	$(PYTHON) -m pytest
+
+# The paper's Sec. V, every experiment on a local Dask cluster -> results/reproduce/report.md.
+reproduce: bootstrap
+	scalf reproduce --out results/reproduce
+
+# Regenerate the committed report docs/results/ (report.md + PNGs + summary.json).
+report: bootstrap
+	scripts/regenerate_report.sh

@@ -1,0 +1,272 @@
+"""``scalf reproduce``: every Sec. V experiment in parallel on Dask, then the report.
+
+:func:`reproduce` submits one task per :class:`~scalf_casadi.report.experiments.Experiment` to a
+Dask cluster (a local one by default: ``workers`` processes of one thread each; or an existing
+scheduler at ``scheduler``), shows a progress bar over the finished tasks, and writes
+``out_dir/report.md``, ``out_dir/summary.json`` and the PNG figures
+(:mod:`~scalf_casadi.report.figures`) side by side with the paper's numbers.
+
+Each task (:func:`run_experiment`, in the worker) resolves the scenario, simulates it and returns
+only what the report needs, as plain numbers and numpy arrays (:func:`extract`): the run's
+metrics, a 100 Hz decimation of a few channels, the five-number summaries of the CoM estimate
+over the convergence horizon (computed at the full 1 kHz), and for the moving-load runs the
+full-rate vertical foot forces of a window. Nothing is pickled to disk. A task that raises is
+recorded with its error and reported; the other tasks go on.
+
+The controller's generated C is compiled once into ``build/`` (keyed by a content hash); the
+parent process builds it before submitting (:func:`warm_up`), so the workers only load it.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import time
+import traceback
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from scalf_casadi.config import REPO_ROOT, ScenarioConfig
+from scalf_casadi.conventions import LEGS
+from scalf_casadi.report.experiments import Experiment, experiments
+from scalf_casadi.report.stats import five_number_summary
+
+SERIES_RATE_HZ = 100.0
+"""Rate of the decimated channels a task returns, Hz."""
+SERIES_CHANNELS = ("t", "est_com", "truth_com", "truth_rpy", "truth_v_H", "command",
+                   "est_m_pyl", "truth_m_pyl", "est_m_r", "truth_p_W")
+"""Log channels a task returns decimated (``truth_rpy``, ``truth_v_H`` and ``command``: their
+first two columns; ``truth_p_W``: x, y)."""
+_TWO_COLUMNS = ("truth_rpy", "truth_v_H", "command", "truth_p_W")
+FORCE_LEGS = ("FR", "RL")
+"""The legs of Fig. 12 (right front, left hind: one trot pair)."""
+DEFAULT_WORKERS = 2
+
+
+def extract(exp: Experiment, cfg: ScenarioConfig, log: Any, duration_scale: float = 1.0) -> dict:
+    """What the report needs from one run (plain floats, lists and numpy arrays).
+
+    Args:
+        exp: the experiment.
+        cfg: its resolved config.
+        log: its :class:`~scalf_casadi.sim.log.RunLog` (complete or partial).
+        duration_scale: the factor the run's duration (and convergence horizon) was scaled by.
+
+    Returns:
+        ``metrics`` (``compute_metrics``, NaN as None), ``series`` (channel -> array at
+        :data:`SERIES_RATE_HZ`), ``horizon`` (None or {start, x, y, truth}: five-number summaries
+        of ``est_com`` per axis over t >= start, m, and the median true CoM there),
+        ``forces`` (None or {t, fz: {leg: array}, stance: {leg: array}, est_fz: {leg: array}}
+        over ``exp.force_window``, full rate, N), ``force_residual`` ({mean, std}: est_fz -
+        truth_fz over stance feet, N) and ``fell``.
+    """
+    from scalf_casadi.sim.metrics import compute_metrics, nan_to_none
+
+    t = log["t"]
+    metrics = nan_to_none(compute_metrics(log, cfg))
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0 / cfg.controller.rate_hz
+    step = max(1, int(round(1.0 / (SERIES_RATE_HZ * dt))))
+    series = {}
+    for name in SERIES_CHANNELS:
+        x = log[name][::step]
+        series[name] = np.array(x[:, :2] if name in _TWO_COLUMNS else x, dtype=float)
+
+    horizon = None
+    if exp.horizon_start is not None:
+        start = exp.horizon_start * duration_scale
+        w = t >= start
+        est, true = log["est_com"][w], log["truth_com"][w]
+        truth = np.median(true, axis=0) if true.size else np.full(2, np.nan)
+        horizon = {"start": start, "x": five_number_summary(est[:, 0]).to_dict(),
+                   "y": five_number_summary(est[:, 1]).to_dict(),
+                   "truth": [float(v) for v in truth]}
+
+    forces = None
+    if exp.force_window is not None:
+        a, b = exp.force_window
+        w = (t >= a) & (t <= b)
+        idx = [LEGS.index(leg) for leg in FORCE_LEGS]
+        forces = {"t": np.array(t[w]),
+                  "fz": {leg: np.array(log["truth_fz"][w][:, i]) for leg, i in
+                         zip(FORCE_LEGS, idx)},
+                  "est_fz": {leg: np.array(log["est_fz"][w][:, i]) for leg, i in
+                             zip(FORCE_LEGS, idx)},
+                  "stance": {leg: np.array(log["stance"][w][:, i]) for leg, i in
+                             zip(FORCE_LEGS, idx)}}
+
+    stance = log["stance"] > 0.5
+    res = (log["est_fz"] - log["truth_fz"])[stance & (t[:, None] >= 1.0)]
+    res = res[np.isfinite(res)]
+    force_residual = {"mean": float(np.mean(res)) if res.size else None,
+                      "std": float(np.std(res)) if res.size else None}
+    return {"metrics": metrics, "series": series, "horizon": horizon, "forces": forces,
+            "force_residual": force_residual, "fell": bool(log.meta.get("fell", False))}
+
+
+def run_experiment(exp: Experiment, duration_scale: float = 1.0) -> dict:
+    """Simulate one experiment (in a Dask worker) and return :func:`extract`'s dict.
+
+    The dict also holds ``id``, ``ok`` (False if the simulation raised), ``error`` (the
+    exception on one line, or None) and ``wall_time_s`` (the task's wall time). A run that
+    raised keeps what its partial log holds.
+    """
+    from scalf_casadi.sim.loop import SimulationError, simulate
+
+    t0 = time.perf_counter()
+    base = {"id": exp.id, "ok": True, "error": None}
+    try:
+        cfg = exp.config(duration_scale)
+        try:
+            log = simulate(cfg, progress=False)
+        except SimulationError as e:
+            base.update(ok=False, error=_one_line(e.__cause__ or e))
+            log = e.log
+        out = extract(exp, cfg, log, duration_scale) if log.n else {}
+    except Exception as e:  # noqa: BLE001 - reported in the report, the other runs go on
+        base.update(ok=False, error=_one_line(e))
+        out = {}
+    return {**base, **out, "wall_time_s": time.perf_counter() - t0}
+
+
+def _one_line(e: BaseException) -> str:
+    text = " ".join(str(e).split())
+    return f"{type(e).__name__}: {text}" if text else type(e).__name__
+
+
+def warm_up(exps: tuple[Experiment, ...], duration_scale: float = 1.0) -> list[str]:
+    """Build the controller of every distinct controller config once, in this process.
+
+    The generated C lands in ``build/<name>-<hash>/``; the workers then load it instead of
+    compiling concurrently. Returns the backends built (one per distinct config).
+    """
+    from scalf_casadi.control.controller import Controller, ControllerProblem
+
+    seen, built = set(), []
+    for exp in exps:
+        cc = exp.config(duration_scale).controller
+        key = (cc.mpc, cc.height, cc.backend)  # what the generated functions depend on
+        if key in seen:
+            continue
+        seen.add(key)
+        built.append(Controller(ControllerProblem.from_config(cc)).backend)
+    return built
+
+
+def _git_revision() -> str | None:
+    try:
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO_ROOT, text=True,
+                             capture_output=True, timeout=10, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=REPO_ROOT, text=True, capture_output=True, timeout=10,
+                               check=True).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return f"{rev}{' (uncommitted changes)' if dirty else ''}"
+
+
+def run_all(exps: tuple[Experiment, ...], client: Any, duration_scale: float = 1.0,
+            progress: bool = True) -> dict[str, dict]:
+    """Submit every experiment to ``client`` and collect the results by id (failures included).
+
+    The longest runs are submitted first so the workers finish together.
+    """
+    from distributed import as_completed
+    from tqdm import tqdm
+
+    order = sorted(exps, key=lambda e: -e.duration)
+    futures = {client.submit(run_experiment, e, duration_scale, key=f"scalf-{e.id}",
+                             pure=False): e for e in order}
+    results: dict[str, dict] = {}
+    bar = tqdm(total=len(futures), desc="reproduce", unit="run", disable=not progress)
+    try:
+        for fut in as_completed(futures):
+            exp = futures[fut]
+            try:
+                results[exp.id] = fut.result()
+            except Exception as e:  # noqa: BLE001 - a lost worker, an unpicklable result...
+                results[exp.id] = {"id": exp.id, "ok": False, "error": _one_line(e),
+                                   "wall_time_s": None, "traceback": traceback.format_exc()}
+            bar.update(1)
+            if not results[exp.id]["ok"]:
+                bar.write(f"{exp.id}: failed: {results[exp.id]['error']}")
+    finally:
+        bar.close()
+    return results
+
+
+def reproduce(out_dir: Path | str, workers: int | None = None, scheduler: str | None = None,
+              progress: bool = True, only: list[str] | None = None,
+              duration_scale: float = 1.0,
+              log: Callable[[str], None] | None = print) -> dict:
+    """Run the Sec. V experiments on Dask and write the report into ``out_dir``.
+
+    Args:
+        out_dir: output folder (created): ``report.md``, ``summary.json``, ``*.png``.
+        workers: worker processes of the local cluster (default 2); ignored with ``scheduler``.
+        scheduler: address of an existing Dask scheduler (e.g. ``tcp://host:8786``); its
+            workers need this package installed and see the same ``build/`` folder.
+        progress: show a progress bar.
+        only: run only these experiment ids (default: all of them).
+        duration_scale: multiply every duration and convergence horizon by this (tests).
+        log: where the one-line status messages go (None: nowhere).
+
+    Returns:
+        The summary (also written to ``summary.json``).
+    """
+    from distributed import Client, LocalCluster
+
+    from scalf_casadi.report.writer import write_report
+
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    if not duration_scale > 0:
+        raise ValueError(f"duration_scale must be > 0, got {duration_scale}")
+    say = log or (lambda _msg: None)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    exps = experiments(only)
+    wall0 = time.perf_counter()
+    say(f"scalf reproduce: {len(exps)} experiments, "
+        f"{sum(e.duration for e in exps) * duration_scale:.0f} s simulated in all")
+    backends = warm_up(exps, duration_scale)
+    say(f"controller built ({', '.join(sorted(set(backends)))}) in "
+        f"{time.perf_counter() - wall0:.1f} s")
+    cluster = None
+    if scheduler:
+        client = Client(scheduler)
+        n_workers = len(client.scheduler_info().get("workers", {}))
+        where = f"scheduler {scheduler} ({n_workers} workers)"
+    else:
+        n_workers = workers or DEFAULT_WORKERS
+        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+        where = f"LocalCluster of {n_workers} worker process(es), 1 thread each"
+    say(f"running on a {where}")
+    try:
+        results = run_all(exps, client, duration_scale, progress)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    wall = time.perf_counter() - wall0
+    run_info = {"wall0": wall0, "wall_time_s": wall, "simulation_wall_time_s": wall,
+                "cluster": where, "workers": n_workers,
+                "duration_scale": duration_scale, "revision": _git_revision(),
+                "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+                "n_experiments": len(exps),
+                "sim_time_s": sum(e.duration for e in exps) * duration_scale}
+    summary = write_report(results, exps, out_dir, run_info)
+    n_failed = sum(1 for r in results.values() if not r.get("ok"))
+    say(f"wrote {out_dir / 'report.md'} ({len(exps) - n_failed} runs ok, {n_failed} failed) "
+        f"in {summary['run']['wall_time_s']:.0f} s")
+    return summary
+
+
+def write_summary(summary: dict, path: Path) -> None:
+    """Strict JSON (NaN as null) of a summary."""
+    from scalf_casadi.sim.metrics import nan_to_none
+
+    path.write_text(json.dumps(nan_to_none(summary), indent=2, allow_nan=False) + "\n")
