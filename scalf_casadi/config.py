@@ -307,6 +307,15 @@ class PayloadIdConfig:
 
 
 @dataclass(frozen=True)
+class SafetyConfig:
+    """Fault handling in the controller (see ``control/controller.py`` FAULT_KINDS)."""
+
+    max_tilt_deg: float = spec(35.0, "roll or pitch beyond which the controller latches a damped "
+                               "safe stop, deg", gt=0.0, le=90.0)
+    damping: float = spec(50.0, "joint damping of the safe stop, N m s/rad", ge=0.0, le=1e4)
+
+
+@dataclass(frozen=True)
 class ControllerConfig:
     """The controller (reads sensors only)."""
 
@@ -327,6 +336,21 @@ class ControllerConfig:
     swing: SwingConfig = section(SwingConfig)
     stand: StandConfig = section(StandConfig)
     estimator: EstimatorConfig = section(EstimatorConfig)
+    safety: SafetyConfig = section(SafetyConfig)
+
+
+@dataclass(frozen=True)
+class FaultInjectionConfig:
+    """Faults injected on purpose (issue 5); times in s of simulated time, negative = never."""
+
+    nan_burst_start: float = spec(-1.0, "start of a burst of NaN in every sensor, s", ge=-1.0)
+    nan_burst_duration: float = spec(0.02, "length of the NaN burst, s", ge=0.0, le=10.0)
+    dropout_leg: str = spec("FL", "leg whose joint sensors drop out (NaN)",
+                            choices=("FL", "FR", "RL", "RR"))
+    dropout_start: float = spec(-1.0, "start of the one-leg sensor dropout, s", ge=-1.0)
+    dropout_duration: float = spec(0.05, "length of the dropout, s", ge=0.0, le=10.0)
+    qp_failure_times: tuple[float, ...] = spec((), "times at which the next MPC solve is made "
+                                               "to fail, s", ge=0.0)
 
 
 @dataclass(frozen=True)
@@ -344,6 +368,7 @@ class ScenarioConfig:
     moving_load: MovingLoadConfig = section(MovingLoadConfig)
     noise: NoiseConfig = section(NoiseConfig)
     controller: ControllerConfig = section(ControllerConfig)
+    faults: FaultInjectionConfig = section(FaultInjectionConfig)
 
 
 # --------------------------------------------------------------------------------------------

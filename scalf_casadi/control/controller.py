@@ -42,6 +42,17 @@ from scalf_casadi.model.trunk import gravity_vector
 from scalf_casadi.rotations import rot_z
 from scalf_casadi.signals import COMMAND, SENSORS
 
+FAULT_KINDS = ("sensor_not_finite", "qp_failed", "torque_limit", "attitude_limit")
+"""What the controller detects and counts (ticks, or solves for qp_failed), in MEMORY.faults.
+
+sensor_not_finite: a NaN or Inf in the sensor frame (or command): each bad scalar is replaced
+    by its last finite value (hold), the frame is counted.
+qp_failed: the MPC's QP failed or hit its iteration limit: the stance feet get the static
+    distribution of the weight (``fallback``) instead.
+torque_limit: a joint torque was clipped at its limit.
+attitude_limit: roll or pitch passed ``safe_tilt``: the controller latches a damped safe stop.
+"""
+
 CTRL_PARAMS = Layout("controller_params", [
     Field("dt", 1, "s", "controller tick"),
     Field("height", 1, "m", "nominal trunk-centre height above the ground H_b"),
@@ -76,6 +87,8 @@ CTRL_PARAMS = Layout("controller_params", [
     Field("settle_time", 1, "s", "wait before sampling the CoM"),
     Field("stand_window", 1, "s", "m_r measured over the end of the stand"),
     Field("pyl_method", 1, "", "0: eq. 24 least squares on the CoM shift; 1: vertical impulse"),
+    Field("safe_tilt", 1, "rad", "roll or pitch beyond which the controller stops safely"),
+    Field("safe_damping", 1, "N m s/rad", "joint damping of the safe stop"),
 ])
 """Gains and robot constants of the tick (FMU parameters)."""
 
@@ -113,6 +126,9 @@ MEMORY = Layout("controller_memory", [
     Field("imp_sum", 1, "N s", "vertical impulse over the collection window (impulse mode)"),
     Field("vz_col_start", 1, "m/s", "vertical velocity when the collection started"),
     Field("m_ref", 1, "kg", "trotting average of the half-cycle masses (0: use m_r)"),
+    Field("last_sensors", SENSORS.size, "", "last finite value of every sensor scalar"),
+    Field("faults", len(FAULT_KINDS), "ticks", "fault counters, see FAULT_KINDS"),
+    Field("safe_stop", 1, "", "1 once the attitude passed safe_tilt: damped stop, latched"),
 ])
 """Everything the controller remembers from one tick to the next."""
 
@@ -120,6 +136,7 @@ AUX = Layout("controller_aux", [
     Field("tau_free", N_JOINTS, "N m", "torques of swing legs (and of the stand distribution)"),
     Field("force_map", 9 * N_LEGS, "m", "per leg -J^T R_WB^T (row-major 3x3)"),
     Field("stance", N_LEGS, "1", "legs standing by schedule"),
+    Field("fallback", 3 * N_LEGS, "N", "static distribution of the weight (failed QP), W"),
 ])
 """What ``controller_sense`` hands to ``controller_actuate`` within one tick."""
 
@@ -136,6 +153,8 @@ ESTIMATE = Layout("estimate", [
     Field("force_mass", 1, "kg", "mean total vertical force / g of the last half-cycle"),
     Field("pyl_state", 1, "", "payload identification state"),
     Field("detected_at", 1, "s", "time of the last load/unload detection (-1 none)"),
+    Field("faults", len(FAULT_KINDS), "ticks", "fault counters, see FAULT_KINDS"),
+    Field("safe_stop", 1, "", "1 after a safe stop"),
 ])
 """Outputs of the tick besides torques (logs, FMU outputs)."""
 
@@ -156,14 +175,17 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         force_threshold=cfg.com.force_threshold, pyl_samples=cfg.payload_id.samples,
         cabin=cfg.payload_id.cabin_position, detect_mass=cfg.payload_id.detect_mass,
         settle_time=cfg.payload_id.settle_time, stand_window=cfg.payload_id.stand_window,
-        pyl_method=float(cfg.payload_id.method == "impulse")))
+        pyl_method=float(cfg.payload_id.method == "impulse"),
+        safe_tilt=float(np.deg2rad(cfg.safety.max_tilt_deg)), safe_damping=cfg.safety.damping))
 
 
 def initial_memory(cfg: ControllerConfig) -> np.ndarray:
     """Memory at power-on: standing at the nominal height, at rest."""
     return MEMORY.pack(dict(p=[0.0, 0.0, cfg.height], pair=-1.0,
                             ticks_since_mpc=float(cfg.mpc.decimation), m_r=cfg.trunk_mass,
-                            detected_at=-1.0), default=0.0)
+                            detected_at=-1.0,
+                            last_sensors=SENSORS.pack(dict(quat=[1.0, 0.0, 0.0, 0.0]),
+                                                      default=0.0)), default=0.0)
 
 
 def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
@@ -173,9 +195,17 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     """
     mem = ca.SX.sym("mem", MEMORY.size)
     sens = ca.SX.sym("sensors", SENSORS.size)
-    cmd = ca.SX.sym("command", COMMAND.size)
+    cmd_in = ca.SX.sym("command", COMMAND.size)
     par = ca.SX.sym("params", CTRL_PARAMS.size)
-    M, S, P = MEMORY.unpack(mem), SENSORS.unpack(sens), CTRL_PARAMS.unpack(par)
+    M, P = MEMORY.unpack(mem), CTRL_PARAMS.unpack(par)
+    # Fault: a NaN or Inf scalar is replaced by its last finite value (NaN fails the test).
+    finite = ca.fabs(sens) < 1e300
+    sens_ok = ca.if_else(finite, sens, M["last_sensors"])
+    bad_frame = ca.sum1(finite) < SENSORS.size
+    cmd_finite = ca.fabs(cmd_in) < 1e300
+    bad_frame = ca.logic_or(bad_frame, ca.sum1(cmd_finite) < COMMAND.size)
+    cmd = ca.if_else(cmd_finite, cmd_in, 0)
+    S = SENSORS.unpack(sens_ok)
     dt, period = P["dt"], P["period"]
     leg_kin = leg_kinematics_function(robot)
     contact_forces = contact_forces_from_torques(robot)
@@ -188,6 +218,8 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
                          M["v"], leg_kin, dt, P["velocity_gain"], P["height_gain"],
                          P["foot_radius"])
     R_WB, yaw = est.R_WB, est.rpy[2]
+    tilted = ca.fmax(ca.fabs(est.rpy[0]), ca.fabs(est.rpy[1])) > P["safe_tilt"]
+    safe_stop = ca.logic_or(M["safe_stop"] > 0.5, tilted)
     R_WH = rot_z(yaw)
     R_HB = R_WH.T @ R_WB
     v_H = R_WH.T @ est.v_W
@@ -266,15 +298,25 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
                                                   M["ticks_since_mpc"] + 1 >= P["decimation"]))
 
     forces_held = ca.if_else(gait.trotting, _mask_forces(M["forces"], gait.stance), stand_forces)
+    # Fallback of a failed QP: the static distribution of the stand wrench on the stance feet.
+    fallback = distribute_wrench(r_W - ca.repmat(r_com_W.T, N_LEGS, 1), gait.stance, wrench)
+    faults = M["faults"] + ca.vertcat(bad_frame, 0, 0, ca.logic_and(tilted, M["safe_stop"] < 0.5))
+    # Safe stop (latched): no stance forces, every joint damped.
+    tau_free = ca.if_else(safe_stop, -P["safe_damping"] * S["dq"], tau_free)
+    stance_out = ca.if_else(safe_stop, ca.DM.zeros(N_LEGS), gait.stance)
+    due = ca.logic_and(due, 1 - safe_stop)
     mem_next = MEMORY.pack_sx(dict(
         t=t, p=est.p_W, v=est.v_W, foot_ref=foot_ref_next, forces=forces_held, pair=gait.pair,
-        ticks_since_mpc=M["ticks_since_mpc"] + 1, **{k: ce[k] for k in _ESTIMATOR_MEMORY}))
-    aux = ca.vertcat(tau_free, force_map, gait.stance)
+        ticks_since_mpc=M["ticks_since_mpc"] + 1, last_sensors=sens_ok, faults=faults,
+        safe_stop=safe_stop, **{k: ce[k] for k in _ESTIMATOR_MEMORY}))
+    aux = AUX.pack_sx(dict(tau_free=tau_free, force_map=force_map, stance=stance_out,
+                           fallback=fallback))
     estimate = ESTIMATE.pack_sx(dict(
         rpy=est.rpy, v_H=v_H, height=height, stance=gait.stance, r_com=r_com_B,
         m_pyl=ce["m_pyl"], m_r=ce["m_r"], contact_fz=ce["contact_fz"], s_flag=ce["s_flag"],
-        force_mass=ce["force_mass"], pyl_state=ce["pyl_state"], detected_at=ce["detected_at"]))
-    return ca.Function("controller_sense", [mem, sens, cmd, par],
+        force_mass=ce["force_mass"], pyl_state=ce["pyl_state"], detected_at=ce["detected_at"],
+        faults=faults, safe_stop=safe_stop))
+    return ca.Function("controller_sense", [mem, sens, cmd_in, par],
                        [mem_next, mpc_input, due, aux, estimate],
                        ["mem", "sensors", "command", "params"],
                        ["mem_next", "mpc_input", "due", "aux", "estimate"])
@@ -403,15 +445,19 @@ def build_actuate_function() -> ca.Function:
         f = u0[3 * src:3 * src + 3]
         on = is_b if src_b is not None else 1 - is_b
         new[3 * leg:3 * leg + 3] = on * f
-    forces = ca.if_else(solved > 0.5, new, M["forces"])
+    # solved: 1 new forces, 0 no solve this tick (hold), -1 the QP failed (fallback).
+    forces = ca.if_else(solved > 0.5, new, ca.if_else(solved < -0.5, A["fallback"], M["forces"]))
     tau = A["tau_free"]
     for i in range(N_LEGS):
         Mi = ca.reshape(A["force_map"][9 * i:9 * i + 9], 3, 3).T
         tau[3 * i:3 * i + 3] += A["stance"][i] * (Mi @ forces[3 * i:3 * i + 3])
+    clipped = ca.sum1(ca.fabs(tau) > P["tau_max"]) > 0
     tau = ca.fmin(ca.fmax(tau, -P["tau_max"]), P["tau_max"])
-    ticks = ca.if_else(solved > 0.5, 0, M["ticks_since_mpc"])
-    mem_next = ca.vertcat(mem[: MEMORY.slice("forces").start], forces, M["pair"], ticks,
-                          mem[MEMORY.slice("r_com").start:])
+    ticks = ca.if_else(ca.fabs(solved) > 0.5, 0, M["ticks_since_mpc"])
+    faults = M["faults"] + ca.vertcat(0, solved < -0.5, clipped, 0)
+    fields = {f.name: M[f.name] for f in MEMORY.fields}
+    fields.update(forces=forces, ticks_since_mpc=ticks, faults=faults)
+    mem_next = MEMORY.pack_sx(fields)
     return ca.Function("controller_actuate", [mem, aux, u0, solved, par], [mem_next, tau],
                        ["mem", "aux", "u0", "solved", "params"], ["mem_next", "tau"])
 
@@ -454,6 +500,7 @@ class Controller:
         self.last_solve_s: float | None = None
         self.last_estimate = np.zeros(ESTIMATE.size)
         self.last_status = 0
+        self._fail_next_solve = False
 
     def _load(self, backend: str) -> list:
         if backend == "compiled":
@@ -479,11 +526,17 @@ class Controller:
             u0, _, status = self._mpc(mpc_in, self.mpc_params)
             self.last_solve_s = time.perf_counter() - t0
             self.last_status = int(status[0])
-            solved = 1.0 if self.last_status == 0 else 0.0
+            if self._fail_next_solve:  # fault injection (tests, issue 5): as if the QP failed
+                self.last_status, self._fail_next_solve = FORCED_FAILURE, False
+            solved = 1.0 if self.last_status == 0 else -1.0
         self.last_estimate = est.copy()
         mem, tau = self._actuate(mem1, aux, u0, solved, self.params)
         self.mem = mem.copy()
         return tau.copy()
+
+    def inject_qp_failure(self) -> None:
+        """Make the next MPC solve report a failure (fault-injection tests)."""
+        self._fail_next_solve = True
 
     def memory(self) -> dict:
         """The memory by name (copies), for logs."""
@@ -491,3 +544,5 @@ class Controller:
 
 
 _ZERO_U = np.zeros(6)
+FORCED_FAILURE = 99
+"""Status reported for an injected QP failure."""

@@ -28,6 +28,8 @@ est_fz             (N, 4)    N       vertical foot forces the controller senses 
 s_flag             (N,)      1       S_flag of eq. 19
 force_mass         (N,)      kg      half-cycle mean vertical force / g (load detection)
 pyl_detected_at    (N,)      s       time of the controller's last load/unload detection (-1)
+faults             (N, 4)    1       controller fault counters (control.controller.FAULT_KINDS)
+safe_stop          (N,)      1       1 once the controller latched its safe stop
 tick_us            (N,)      us      wall time of the controller tick (MPC included)
 plant_us           (N,)      us      wall time of the plant step
 mpc_t              (M,)      s       time of each MPC solve
@@ -36,11 +38,22 @@ mpc_solve_us       (M,)      us      wall time of each MPC solve
 
 ``meta`` holds scalars: ``nominal_height`` (m), ``sim_time_s``, ``wall_time_s``, ``fell`` (bool),
 ``fall_time_s`` (or NaN), ``completed`` (bool), ``reason`` (str).
+
+Nothing is lost when a run fails: :meth:`RunLog.save` writes atomically (a temporary file, then
+``os.replace``), so a ``log.npz`` is either the previous complete file or the new one, never half
+of one; and :class:`LogStream` writes the rows as the run goes, one part file per
+:data:`~scalf_casadi.sim.loop.CHECKPOINT_S` of simulated time, into ``<log>.parts/`` beside the
+log. The parts survive even a hard kill (SIGKILL, a crash in C); :meth:`RunLog.load` reads a log
+file, a parts folder, or the parts of a log file that was never written, and
+:func:`find_log` finds either in a run folder.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -51,7 +64,8 @@ CHANNELS: dict[str, tuple[int, ...]] = {
     "truth_height": (), "truth_fz": (4,), "est_rpy": (3,), "est_v_H": (3,), "est_height": (),
     "command": (3,), "stance": (4,), "force_cmd_W": (4, 3), "tau": (12,), "est_com": (2,),
     "truth_com": (2,), "est_m_r": (), "est_m_pyl": (), "truth_m_pyl": (), "est_fz": (4,),
-    "s_flag": (), "force_mass": (), "pyl_detected_at": (), "tick_us": (),
+    "s_flag": (), "force_mass": (), "pyl_detected_at": (), "faults": (4,),
+    "safe_stop": (), "tick_us": (),
     "plant_us": (),
 }
 """Per-tick channels and the shape of one row."""
@@ -85,20 +99,146 @@ class RunLog:
             return np.asarray(self.solves[name], dtype=float)
         return self.data[name][: self.n]
 
-    def save(self, path: Path) -> None:
-        """Write all valid rows and the metadata to ``path`` (npz; no pickles)."""
+    def save(self, path: Path, compress: bool = True) -> None:
+        """Write all valid rows and the metadata to ``path`` (npz; no pickles), atomically."""
         arrays = {k: v[: self.n] for k, v in self.data.items()}
         arrays.update({k: np.asarray(v, dtype=float) for k, v in self.solves.items()})
-        arrays["meta_json"] = np.frombuffer(json.dumps(self.meta).encode(), dtype=np.uint8)
-        np.savez_compressed(path, **arrays)
+        _save_npz_atomic(Path(path), arrays, self.meta, compress)
 
     @classmethod
     def load(cls, path: Path) -> "RunLog":
-        """Read a log written by :meth:`save`."""
+        """Read a log written by :meth:`save`, or the parts a :class:`LogStream` wrote.
+
+        ``path`` may be a log file, a parts folder, or a log file that does not exist while its
+        ``<path>.parts/`` folder does (a run killed before it wrote its log). Channels of unequal
+        length (a log cut short) are cut to the shortest.
+
+        Raises:
+            OSError, ValueError, KeyError: ``path`` is no readable log.
+        """
+        path = Path(path)
+        if path.is_dir():
+            return _load_parts(path)
+        if not path.exists() and parts_dir(path).is_dir():
+            return _load_parts(parts_dir(path))
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(bytes(z["meta_json"]).decode())
             data = {k: z[k] for k in CHANNELS if k in z}
             solves = {k: list(z[k]) for k in SOLVE_CHANNELS if k in z}
-        n = len(data["t"])
-        log = cls(capacity=n, data=data, solves=solves, meta=meta, n=n)
-        return log
+        return cls._from_arrays(data, solves, meta)
+
+    @classmethod
+    def _from_arrays(cls, data: dict, solves: dict, meta: dict) -> "RunLog":
+        if "t" not in data:
+            raise KeyError("the log has no 't' channel")
+        n = min(len(v) for v in data.values())
+        data = {k: v[:n] for k, v in data.items()}
+        for k, s in CHANNELS.items():  # a channel missing from an older log: NaN
+            data.setdefault(k, np.full((n, *s), np.nan))
+        return cls(capacity=n, data=data, solves=solves, meta=meta, n=n)
+
+
+def _save_npz_atomic(path: Path, arrays: dict, meta: dict, compress: bool) -> None:
+    """``np.savez`` to a temporary file beside ``path``, then ``os.replace`` it into place."""
+    arrays = {**arrays, "meta_json": np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)}
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            (np.savez_compressed if compress else np.savez)(f, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def parts_dir(log_path: Path) -> Path:
+    """The folder a :class:`LogStream` for ``log_path`` writes into: ``<log_path>.parts``."""
+    log_path = Path(log_path)
+    return log_path.with_name(log_path.name + ".parts")
+
+
+def find_log(path: Path) -> Path | None:
+    """The log of a run: ``path`` itself, or in a run folder its ``log.npz`` or ``log.npz.parts``.
+
+    Returns None where there is neither a log file nor a parts folder.
+    """
+    path = Path(path)
+    if path.is_dir() and not path.name.endswith(".parts"):
+        path = path / "log.npz"
+    if path.is_file() or path.is_dir() or parts_dir(path).is_dir():
+        return path
+    return None
+
+
+class LogStream:
+    """Writes a run's rows as they come: ``write(log)`` saves the rows added since the last call.
+
+    Each call writes one part, ``<log>.parts/part-NNNNNN.npz`` (uncompressed, atomic), holding
+    the new rows of every channel, the new MPC solves and the metadata of the moment. After the
+    complete log is saved, :meth:`close` removes the parts. A failed write (disk full, folder
+    removed) disables the stream and is kept in :attr:`error`; the run goes on.
+
+    Args:
+        log_path: the log file the run will end with (e.g. ``DIR/log.npz``).
+    """
+
+    def __init__(self, log_path: Path) -> None:
+        self.dir = parts_dir(log_path)
+        if self.dir.exists():
+            shutil.rmtree(self.dir)
+        self.dir.mkdir(parents=True)
+        self.rows = 0
+        self.solves = 0
+        self.parts = 0
+        self.error: str | None = None
+
+    def write(self, log: RunLog) -> None:
+        """Save rows ``[rows, log.n)`` and the solves since the last call as the next part."""
+        if self.error is not None or (log.n == self.rows and self.parts):
+            return
+        n_solves = len(log.solves[SOLVE_CHANNELS[0]])
+        arrays = {k: v[self.rows: log.n] for k, v in log.data.items()}
+        arrays.update({k: np.asarray(v[self.solves: n_solves], dtype=float)
+                       for k, v in log.solves.items()})
+        try:
+            _save_npz_atomic(self.dir / f"part-{self.parts:06d}.npz", arrays, log.meta,
+                             compress=False)
+        except OSError as e:
+            self.error = f"{self.dir}: {e.strerror or e}"
+            return
+        self.rows, self.solves, self.parts = log.n, n_solves, self.parts + 1
+
+    def close(self) -> None:
+        """Remove the parts (call once the complete log is saved)."""
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def _load_parts(folder: Path) -> RunLog:
+    """Concatenate the parts of a :class:`LogStream` (in order; a damaged last part is dropped)."""
+    files = sorted(folder.glob("part-*.npz"))
+    data: dict[str, list] = {k: [] for k in CHANNELS}
+    solves: dict[str, list] = {k: [] for k in SOLVE_CHANNELS}
+    meta: dict = {}
+    read = 0
+    for f in files:
+        try:
+            with np.load(f, allow_pickle=False) as z:
+                part = {k: z[k] for k in (*CHANNELS, *SOLVE_CHANNELS) if k in z}
+                part_meta = json.loads(bytes(z["meta_json"]).decode())
+        except (OSError, ValueError, KeyError, EOFError):
+            break  # parts are written atomically; a damaged one ends what is readable
+        for k in CHANNELS:
+            if k in part:
+                data[k].append(part[k])
+        for k in SOLVE_CHANNELS:
+            solves[k] += list(part.get(k, []))
+        meta = part_meta
+        read += 1
+    if not read:
+        raise ValueError(f"no readable part in {folder}")
+    arrays = {k: np.concatenate(v) for k, v in data.items() if v}
+    meta = {**meta, "parts": read}
+    if meta.get("reason") == "running":
+        meta.update(completed=False, reason="the run ended without writing its log "
+                    "(killed or crashed); read from the parts written as it ran")
+    return RunLog._from_arrays(arrays, solves, meta)

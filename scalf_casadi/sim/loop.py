@@ -9,11 +9,13 @@ sensor frame only; ground truth goes to the log for metrics and plots.
 from __future__ import annotations
 
 import time
+from typing import Callable
 
 import numpy as np
 
 from scalf_casadi.config import ScenarioConfig
 from scalf_casadi.control.controller import ESTIMATE, MEMORY, Controller, ControllerProblem
+from scalf_casadi.plant.faults import inject_sensor_faults
 from scalf_casadi.plant.scalf3 import Scalf3Plant
 from scalf_casadi.sim.log import RunLog
 
@@ -21,6 +23,8 @@ FALL_HEIGHT_M = 0.35
 """A trunk centre below this height counts as a fall, m."""
 FALL_TILT_RAD = np.deg2rad(45.0)
 """A roll or pitch beyond this counts as a fall, rad."""
+CHECKPOINT_S = 2.0
+"""``simulate(checkpoint=...)`` is called every this much simulated time, s."""
 
 
 class SimulationError(RuntimeError):
@@ -41,8 +45,18 @@ def applied_command(cfg: ScenarioConfig, t: float) -> np.ndarray:
     return scale * np.asarray(cfg.command.velocity)
 
 
-def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
+def simulate(cfg: ScenarioConfig, progress: bool = False,
+             checkpoint: Callable[[RunLog], None] | None = None,
+             observer: Callable[[Scalf3Plant], None] | None = None) -> RunLog:
     """Run one scenario and return its log (``log.meta['fell']`` tells whether it fell).
+
+    Args:
+        cfg: the scenario.
+        progress: show a progress bar.
+        checkpoint: called with the log every :data:`CHECKPOINT_S` of simulated time (e.g.
+            :meth:`~scalf_casadi.sim.log.LogStream.write`).
+        observer: called with the plant after every tick; it may only read the plant (e.g. the
+            video's :class:`~scalf_casadi.sim.video.FrameRecorder`).
 
     Raises:
         SimulationError: on an unexpected exception, carrying the partial log.
@@ -53,6 +67,7 @@ def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
     dt_ctrl = substeps * cfg.plant.timestep
     n_ticks = int(round(cfg.duration / dt_ctrl))
     log = RunLog(capacity=n_ticks)
+    checkpoint_ticks = max(1, round(CHECKPOINT_S / dt_ctrl))
     log.meta.update(nominal_height=cfg.controller.height, fell=False, fall_time_s=float("nan"),
                     completed=False, reason="running", scenario=cfg.name)
     bar = None
@@ -64,13 +79,17 @@ def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
     est_slice = {f.name: ESTIMATE.slice(f.name) for f in ESTIMATE.fields}
     D = log.data
     forces_slice = MEMORY.slice("forces")
+    qp_failures = sorted(cfg.faults.qp_failure_times)
     true_com = getattr(plant, "true_com_B", lambda: np.asarray(cfg.plant.com_offset))
     true_payload = getattr(plant, "true_payload_mass", lambda: 0.0)
     try:
         for k in range(n_ticks):
             t = plant.time
             command = applied_command(cfg, t)
-            sensors = plant.sensors()
+            sensors = inject_sensor_faults(plant.sensors(), t, cfg.faults)
+            while qp_failures and t >= qp_failures[0]:
+                controller.inject_qp_failure()
+                qp_failures.pop(0)
             c0 = time.perf_counter()
             tau = controller.step(sensors, command)
             c1 = time.perf_counter()
@@ -98,6 +117,8 @@ def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
             D["s_flag"][i] = est[est_slice["s_flag"]][0]
             D["force_mass"][i] = est[est_slice["force_mass"]][0]
             D["pyl_detected_at"][i] = est[est_slice["detected_at"]][0]
+            D["faults"][i] = est[est_slice["faults"]]
+            D["safe_stop"][i] = est[est_slice["safe_stop"]][0]
             D["truth_com"][i] = true_com()[:2]
             D["truth_m_pyl"][i] = true_payload()
             D["command"][i] = command
@@ -109,6 +130,10 @@ def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
                 log.solves["mpc_t"].append(t)
                 log.solves["mpc_solve_us"].append(controller.last_solve_s * 1e6)
             log.commit()
+            if observer is not None:
+                observer(plant)
+            if checkpoint is not None and log.n % checkpoint_ticks == 0:
+                checkpoint(log)
             if bar is not None and k % 200 == 0:
                 bar.update(200 if k else 1)
             if (truth.height < FALL_HEIGHT_M or abs(truth.rpy[0]) > FALL_TILT_RAD
@@ -121,7 +146,8 @@ def simulate(cfg: ScenarioConfig, progress: bool = False) -> RunLog:
     except Exception as e:  # keep the partial log (issue: a run that fails loses nothing)
         log.meta.update(reason=f"{type(e).__name__}: {e}")
         raise SimulationError(str(e), _finish(log, plant, wall0, bar)) from e
-    log.meta.update(completed=True, reason="fell" if log.meta["fell"] else "duration reached")
+    fell = log.meta["fell"]
+    log.meta.update(completed=not fell, reason="fell" if fell else "duration reached")
     return _finish(log, plant, wall0, bar)
 
 

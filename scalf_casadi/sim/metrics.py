@@ -92,7 +92,9 @@ def compute_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
         cfg: the run's resolved configuration (for its name and the nominal-height fallback).
 
     Returns:
-        A JSON-ready dict: ``scenario``, ``fell``, ``fall_time_s``, ``completed``, ``sim_time_s``,
+        A JSON-ready dict: ``scenario``, ``fell``, ``fall_time_s``, ``completed``, ``reason`` (why
+        the run ended: ``duration reached``, ``fell``, ``interrupted (SIGINT)``, ``terminated
+        (SIGTERM)``, or the exception), ``sim_time_s``,
         ``wall_time_s``, ``real_time_factor`` (sim / wall), ``roll_deg`` and ``pitch_deg``
         ({rms, max_abs}, deg), ``height_m`` ({mean, nominal, max_abs_error}, m),
         ``velocity_mps`` ({mean: [vx, vy], rms_error: [ex, ey]}, heading frame H, m/s),
@@ -137,6 +139,7 @@ def compute_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
         "fell": bool(meta.get("fell", False)),
         "fall_time_s": _meta_float(meta, "fall_time_s"),
         "completed": bool(meta.get("completed", False)),
+        "reason": str(meta.get("reason", "unknown")),
         "sim_time_s": sim_time,
         "wall_time_s": wall_time,
         "real_time_factor": float(rtf),
@@ -153,9 +156,23 @@ def compute_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
         "plant_step_us": _timing(log["plant_us"]),
         "estimation_error": {"velocity_rms_mps": _floats(_rms(ev_xy, axis=0)),
                              "height_rms_m": _floats(_rms(eh))},
+        "faults": fault_metrics(log),
         "com": com_metrics(log),
         "payload": payload_metrics(log),
     }
+
+
+def fault_metrics(log: RunLog) -> dict:
+    """``faults`` = {kind: count} of the controller's fault counters at the end of the run
+    (ticks for sensor/torque/attitude faults, solves for qp_failed) and ``safe_stop``."""
+    from scalf_casadi.control.controller import FAULT_KINDS
+
+    if log.n == 0 or "faults" not in log.data:
+        return {k: 0 for k in FAULT_KINDS}
+    last = log["faults"][-1]
+    out = {k: int(v) if np.isfinite(v) else 0 for k, v in zip(FAULT_KINDS, last)}
+    out["safe_stop"] = bool(log["safe_stop"][-1] > 0.5)
+    return out
 
 
 COM_WINDOW_S = 2.0

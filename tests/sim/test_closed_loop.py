@@ -104,3 +104,16 @@ def test_pendulum_impacts_are_survived():
     back = t > last_hit + 3.0
     err = np.abs(log["est_com"][back] - log["truth_com"][back])
     assert np.median(err, axis=0).max() < 0.01, np.median(err, axis=0)
+
+
+def test_injected_faults_are_survived_and_counted():
+    """Issue 5: a 20 ms NaN burst, a 50 ms one-leg dropout and forced QP failures while
+    trotting at 0.5 m/s: the robot keeps going and every fault is counted."""
+    _, m = run("trot-forward", "duration=8", "faults.nan_burst_start=3.0",
+               "faults.dropout_start=4.0", 'faults.dropout_leg="RR"',
+               "faults.qp_failure_times=[5.0, 5.01, 5.02, 6.0]")
+    assert not m["fell"]
+    assert m["faults"]["sensor_not_finite"] == 20 + 50
+    assert m["faults"]["qp_failed"] == 4
+    assert not m["faults"]["safe_stop"]
+    assert m["roll_deg"]["max_abs"] < 3.0 and m["pitch_deg"]["max_abs"] < 3.0

@@ -75,9 +75,9 @@ def test_plain_json_types(m):
             return all(plain(x) for x in v.values())
         if isinstance(v, list):
             return all(plain(x) for x in v)
-        return type(v) in (float, bool, str)
+        return type(v) in (float, int, bool, str)
 
-    assert plain(m), "compute_metrics must return plain floats, bools, strings and lists"
+    assert plain(m), "compute_metrics must return plain floats, ints (counts), bools, strings and lists"
 
 
 def test_window_constants_are_documented():
