@@ -1,16 +1,33 @@
-"""Command line: ``scalf list | run | bench | plot | reproduce``.
+"""Command line: ``scalf list | run | bench | codegen | plot | reproduce``.
 
 ``scalf list``
     The shipped scenarios (``scenarios/*.toml``) with their descriptions.
-``scalf run SCENARIO [--set KEY=VALUE]... [--out DIR] [--quiet]``
+``scalf run SCENARIO [--set KEY=VALUE]... [--out DIR] [--video] [--quiet]``
     Load the scenario (a shipped name or a TOML path), apply the overrides, simulate the closed
     loop and write ``DIR/config.toml`` (the resolved config), ``DIR/log.npz``, ``DIR/metrics.json``
     and the PNG plots; ``DIR`` defaults to ``results/<scenario name>/`` under the working folder.
+    The rows are written as the run goes (``DIR/log.npz.parts/``, every 2 s simulated) and every
+    exit path (an exception, a fall, Ctrl-C, SIGTERM, SIGHUP) still writes ``log.npz`` and
+    ``metrics.json`` with ``"completed": false`` and the ``reason``. ``--video`` also writes
+    ``DIR/video.mp4`` (MuJoCo offscreen, 30 fps, 640 x 480) and ``DIR/snapshots.png``.
 ``scalf bench [--duration S] [--set KEY=VALUE]...``
     Run ``trot-in-place`` quietly (10 s by default) and print the timings of the run against the
     budgets below. Writes no files.
-``scalf plot LOG.npz [--out DIR]``
-    Re-plot a saved log (into the log's folder by default).
+``scalf bench --solvers [--duration S] [--set KEY=VALUE]...``
+    Record every MPC input of that run and time, on the same QPs, the generated C MPC step
+    against DAQP and qpOASES through CasADi, proxsuite and OSQP (``codegen/bench.py``): median,
+    p99, max error against qpOASES, ratios. Writes no files.
+``scalf bench --fmu ...``, ``scalf fmu controller|plant ...``, ``scalf cosim ...``
+    The FMUs and the FMPy co-simulation (``cli_fmu.py``): the controller-FMU doStep time and the
+    co-simulation real-time factor; FMI 2.0 / 3.0 FMUs into ``build/fmu-<hash>/``.
+``scalf codegen [--out DIR] [--scenario NAME] [--set KEY=VALUE]... [--opt LEVEL] [--no-build]``
+    Export the MPC step (and the controller) as a self-contained C folder
+    (``codegen/export.py``; default ``build/codegen-<hash>/``, reused while the hash holds) with
+    an example input recorded from a short closed-loop trot of NAME (``trot-forward``), then
+    build it with ``make`` and check that ``./main`` prints the expected forces.
+``scalf plot LOG.npz|RUN_DIR [--out DIR]``
+    Re-plot a saved log (into the log's folder by default), also the log of an unfinished run
+    (its ``log.npz.parts/``).
 ``scalf reproduce [--out DIR] [--workers N] [--scheduler ADDRESS] [--quiet]``
     Run every experiment of the paper's Sec. V (``report/experiments.py``) in parallel on Dask
     (a local cluster of N worker processes, 2 by default, or the existing scheduler at ADDRESS)
@@ -20,7 +37,8 @@
 
 Exit codes: 0 success; 1 the simulation failed (partial results are still written); 2 bad input
 (a configuration error, a malformed ``--set``, a missing file, an unwritable output folder),
-reported as one line ``scalf: error: <message>`` on stderr; 130 interrupted.
+reported as one line ``scalf: error: <message>`` on stderr; 130 interrupted (SIGINT), 143
+terminated (SIGTERM), 129 hung up (SIGHUP).
 """
 
 from __future__ import annotations
@@ -30,7 +48,7 @@ import sys
 import tempfile
 import zipfile
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from scalf_casadi.config import ConfigError, load_scenario, scenario_names, to_toml
 
@@ -74,6 +92,8 @@ def _one_line(e: BaseException) -> str:
 
 def _prepare_out_dir(path: Path) -> Path:
     """Create ``path`` if needed and check a file can be written there."""
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"output folder '{path}' is a file (give a folder to write into)")
     try:
         path.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=path, prefix=".scalf-write-test-"):
@@ -95,7 +115,7 @@ def _import_simulate() -> Any:
 
 def _output_names() -> tuple[str, ...]:
     from scalf_casadi.report.plots import PLOT_FILES
-    return ("config.toml", "log.npz", "metrics.json", *PLOT_FILES)
+    return ("config.toml", "log.npz", "metrics.json", *PLOT_FILES, "video.mp4", "snapshots.png")
 
 
 def _write_results(log: Any, cfg: Any, out: Path, strict: bool = True) -> tuple[dict | None, list]:
@@ -167,35 +187,119 @@ def _cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _empty_log(cfg: Any, reason: str) -> Any:
+    """A log of no ticks for a run that ended (or is yet to start) before its first tick."""
+    from scalf_casadi.sim.log import RunLog
+
+    log = RunLog(capacity=0)
+    log.meta.update(nominal_height=cfg.controller.height, fell=False, fall_time_s=float("nan"),
+                    completed=False, reason=reason, scenario=cfg.name, sim_time_s=0.0)
+    return log
+
+
+NOT_EXITED = "running, or ended without a clean exit (killed hard or crashed)"
+"""``reason`` of the metrics.json a run writes before it starts (replaced on every clean exit)."""
+
+
+def _video_recorder() -> Any:
+    """The frame recorder of ``--video``, after checking offscreen rendering and ffmpeg work."""
+    from scalf_casadi.sim.video import FrameRecorder, RenderError, check_video
+
+    try:
+        check_video()
+    except RenderError as e:
+        raise RunFailure(f"--video: {_one_line(e)}") from None
+    return FrameRecorder()
+
+
+def _write_video(recorder: Any, log: Any, cfg: Any, out: Path, quiet: bool) -> str:
+    """Write video.mp4 and snapshots.png; returns a line for the summary.
+
+    Raises:
+        RenderError: rendering or encoding failed.
+    """
+    from scalf_casadi.sim.video import SNAPSHOT_FILE, VIDEO_FILE, write_snapshots, write_video
+
+    n = write_video(recorder, out / VIDEO_FILE, progress=not quiet)
+    write_snapshots(recorder, log, out / SNAPSHOT_FILE, start_s=cfg.controller.gait.stand_time,
+                    title=cfg.name)
+    return f"  video {out / VIDEO_FILE} ({n} frames at {recorder.fps:g} fps), {out / SNAPSHOT_FILE}"
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     cfg = load_scenario(args.scenario, args.set or [])
     out = Path(args.out) if args.out else Path("results") / cfg.name
     _prepare_out_dir(out)
     simulate = _import_simulate()
+    recorder = _video_recorder() if args.video else None
+    from scalf_casadi.sim.exits import TerminationSignals, signals_deferred
+    from scalf_casadi.sim.log import LogStream
+    from scalf_casadi.sim.metrics import compute_metrics, nan_to_none, write_metrics
+
     for name in _output_names():  # never leave a previous run's files next to this config
         (out / name).unlink(missing_ok=True)
     (out / "config.toml").write_text(to_toml(cfg))
-
-    try:
-        log = simulate(cfg, progress=not args.quiet)
-    except (Exception, KeyboardInterrupt) as exc:
-        partial = getattr(exc, "log", None)
-        if partial is not None:
-            _, failures = _write_results(partial, cfg, out, strict=False)
-            note = f"partial results in {out}/" + (f" ({'; '.join(failures)})" if failures else "")
-        else:
-            note = f"only config.toml written to {out}/"
-        interrupted = partial is not None and partial.meta.get("reason") == "interrupted"
-        if isinstance(exc, KeyboardInterrupt) or interrupted:
-            raise RunFailure(f"interrupted; {note}", code=130) from None
-        code = 2 if isinstance(exc, ConfigError) else 1
-        raise RunFailure(f"simulation failed: {type(exc).__name__}: {_one_line(exc)}; {note}",
-                         code=code) from None
-
-    metrics, _ = _write_results(log, cfg, out)
-    from scalf_casadi.sim.metrics import nan_to_none
-    print(_summary(nan_to_none(metrics), cfg, out))
+    with TerminationSignals() as signals:
+        write_metrics(compute_metrics(_empty_log(cfg, NOT_EXITED), cfg), out / "metrics.json")
+        stream = LogStream(out / "log.npz")
+        try:
+            log = simulate(cfg, progress=not args.quiet, checkpoint=stream.write,
+                           observer=recorder)
+        except (Exception, KeyboardInterrupt) as exc:
+            _keep_partial(exc, cfg, out, stream, recorder, signals, args.quiet)
+        try:
+            with signals_deferred():
+                metrics, _ = _write_results(log, cfg, out)
+                stream.close()
+            print(_summary(nan_to_none(metrics), cfg, out))
+            if recorder is not None:
+                from scalf_casadi.sim.video import RenderError
+                try:
+                    print(_write_video(recorder, log, cfg, out, args.quiet))
+                except RenderError as e:
+                    raise RunFailure(f"--video: {_one_line(e)} (the run's other results are in "
+                                     f"{out}/)") from None
+        except KeyboardInterrupt:
+            raise RunFailure(f"{signals.reason or 'interrupted'} after the run had finished; its "
+                             f"results are in {out}/" + (" (no video)" if recorder else ""),
+                             code=signals.exit_code) from None
     return 0
+
+
+def _keep_partial(exc: BaseException, cfg: Any, out: Path, stream: Any, recorder: Any,
+                  signals: Any, quiet: bool) -> NoReturn:
+    """Write what a failed or stopped run recorded, then raise the :class:`RunFailure`."""
+    from scalf_casadi.sim.exits import signals_deferred
+
+    stopped = isinstance(exc, KeyboardInterrupt) or signals.received is not None
+    partial = getattr(exc, "log", None)
+    if stopped:
+        reason = signals.reason or "interrupted"
+    elif partial is not None:
+        reason = str(partial.meta.get("reason") or f"{type(exc).__name__}: {_one_line(exc)}")
+    else:
+        reason = f"{type(exc).__name__}: {_one_line(exc)} (before the first tick)"
+    if partial is None:
+        partial = _empty_log(cfg, reason)
+    partial.meta.update(completed=False, reason=reason)
+    with signals_deferred():
+        _, failures = _write_results(partial, cfg, out, strict=False)
+        if (out / "log.npz").is_file():
+            stream.close()
+        elif stream.parts:
+            failures.append(f"the rows written so far are in {stream.dir}/")
+    if recorder is not None and not stopped and len(recorder):
+        from scalf_casadi.sim.video import RenderError
+        try:
+            _write_video(recorder, partial, cfg, out, quiet)
+        except RenderError as e:
+            failures.append(f"video: {_one_line(e)}")
+    note = f"partial results in {out}/" + (f" ({'; '.join(failures)})" if failures else "")
+    if stopped:
+        raise RunFailure(f"{reason}; {note}", code=signals.exit_code) from None
+    code = 2 if isinstance(exc, ConfigError) else 1
+    raise RunFailure(f"simulation failed: {type(exc).__name__}: {_one_line(exc)}; {note}",
+                     code=code) from None
 
 
 def _bench_rows(m: dict, cfg: Any) -> list[tuple[str, ...]]:
@@ -241,9 +345,11 @@ def _table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     cfg = load_scenario(BENCH_SCENARIO, [f"duration={args.duration!r}", *(args.set or [])])
+    if args.solvers:
+        return _cmd_bench_solvers(cfg)
     simulate = _import_simulate()
     try:
-        log = simulate(cfg, progress=False)
+        log = simulate(cfg, progress=not args.quiet)
     except KeyboardInterrupt:
         raise RunFailure("interrupted", code=130) from None
     except Exception as exc:  # noqa: BLE001 - reported on one line
@@ -263,23 +369,117 @@ def _cmd_bench(args: argparse.Namespace) -> int:
               "the timings cover a partial run")
     print(_table(("quantity", "value", "reference", "ratio", ""),
                  _bench_rows(m, cfg)))
+    if getattr(args, "fmu", False):  # the same run co-simulated as FMUs (cli_fmu.py)
+        from scalf_casadi.cli_fmu import bench_fmu
+        bench_fmu(cfg, quiet=args.quiet)
+    return 0
+
+
+def _cmd_bench_solvers(cfg: Any) -> int:
+    """``scalf bench --solvers``: the QP solvers on the MPC inputs recorded from ``cfg``."""
+    from scalf_casadi.codegen.bench import REFERENCE, bench_solvers, table_rows, verdict_lines
+    from scalf_casadi.codegen.build import CompilerNotFound
+    from scalf_casadi.control.controller import Controller, ControllerProblem
+    from scalf_casadi.sim.record import record_mpc_inputs
+
+    try:
+        rec = record_mpc_inputs(cfg)
+        ctl = Controller(ControllerProblem.from_config(cfg.controller), backend="casadi")
+        results = bench_solvers(ctl, rec.inputs, rec.params)
+    except KeyboardInterrupt:
+        raise RunFailure("interrupted", code=130) from None
+    except CompilerNotFound as e:
+        raise RunFailure(f"the generated C row needs a C compiler ({_one_line(e)})") from None
+    except ImportError as e:
+        raise RunFailure(f"{_one_line(e)}; install the solvers with pip install -e '.[bench]'"
+                         ) from None
+    pb = ctl.mpc.problem
+    print(f"scalf bench --solvers: {len(rec)} QPs recorded from {rec.scenario} "
+          f"({cfg.duration:g} s{', FELL' if rec.fell else ''}), horizon {pb.horizon}: "
+          f"{pb.n_u} variables, {pb.n_con} rows; one timed call per QP; error = max |U - U_ref| "
+          f"over the whole force sequence, N, reference {REFERENCE}")
+    print(_table(("solver", "what is timed", "median us", "p99 us", "max err N", "failed",
+                  "x generated C"), table_rows(results)))
+    for line in verdict_lines(results):
+        print(line)
+    return 0
+
+
+CODEGEN_SCENARIO = "trot-forward"
+CODEGEN_TROT_S = 1.0
+"""The C example's input is the last MPC solve of this much trot after the stand, s."""
+
+
+def _cmd_codegen(args: argparse.Namespace) -> int:
+    from scalf_casadi.codegen.build import CompilerNotFound
+    from scalf_casadi.codegen.export import (
+        EXAMPLE_INPUT,
+        EXPECTED_OUTPUT,
+        ExampleCase,
+        ExportError,
+        build_export,
+        export_codegen,
+    )
+    from scalf_casadi.control.controller import Controller, ControllerProblem
+
+    cfg = load_scenario(args.scenario, args.set or [])
+    cfg = load_scenario(args.scenario, [*(args.set or []), "duration="
+                                        f"{cfg.controller.gait.stand_time + CODEGEN_TROT_S!r}"])
+    out = _prepare_out_dir(Path(args.out)) if args.out else None
+    ctl = Controller(ControllerProblem.from_config(cfg.controller), backend="casadi")
+
+    def example() -> ExampleCase:
+        from scalf_casadi.sim.record import record_mpc_inputs
+
+        rec = record_mpc_inputs(cfg, backend="casadi")
+        if rec.fell or not len(rec):
+            raise RunFailure(f"the example run of {cfg.name} "
+                             f"{'fell' if rec.fell else 'made no MPC solve'}")
+        return ExampleCase(rec.inputs[-1], rec.params,
+                           f"scenario {cfg.name}, the MPC solve at t = {rec.times[-1]:.3f} s of "
+                           "a closed-loop run (controller on CasADi's virtual machine)")
+
+    try:
+        res = export_codegen(ctl, example, to_toml(cfg), out, opt_level=f"-{args.opt}")
+    except ExportError as e:
+        raise UsageError(str(e)) from None
+    print(f"{'up to date' if res.reused else 'wrote'}: {res.folder}/ (hash {res.digest})")
+    if args.no_build:
+        return 0
+    try:
+        rep = build_export(res.folder)
+    except CompilerNotFound as e:
+        print(f"scalf: warning: {_one_line(e)}; the folder is written but not built",
+              file=sys.stderr)
+        return 0
+    except RuntimeError as e:
+        raise RunFailure(f"building or checking {res.folder} failed: {_one_line(e)}") from None
+    print(f"make: {rep.seconds:.1f} s; ./main {EXAMPLE_INPUT} {EXPECTED_OUTPUT}: max |difference| "
+          f"{rep.max_error_n:.3g} N")
+    print(rep.example_output.rstrip())
     return 0
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
     from scalf_casadi.report.plots import plot_run
-    from scalf_casadi.sim.log import RunLog
+    from scalf_casadi.sim.log import RunLog, find_log, parts_dir
 
-    path = Path(args.log)
-    if not path.is_file():
-        raise UsageError(f"log '{path}' does not exist")
+    given = Path(args.log)
+    path = find_log(given)
+    if path is None:
+        raise UsageError(f"log '{given}' does not exist (give a log.npz written by 'scalf run', "
+                         f"its {parts_dir(Path('log.npz')).name}/ folder, or the run's folder)")
     try:
         log = RunLog.load(path)
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
-        raise UsageError(f"'{path}' is not a scalf run log ({_one_line(e)})") from None
+        raise UsageError(f"'{given}' is not a scalf run log ({_one_line(e)}; expected a "
+                         "log.npz written by 'scalf run')") from None
     out = Path(args.out) if args.out else path.parent
     _prepare_out_dir(out)
     written = plot_run(log, out, name=_log_name(path))
+    if "parts" in log.meta:
+        print(f"read {log.meta['parts']} parts of an unfinished run ({log.n} ticks, "
+              f"{log.meta.get('reason', '')})")
     print(f"wrote {', '.join(p.name for p in written)} to {out}/")
     return 0
 
@@ -337,6 +537,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("scenario", metavar="SCENARIO", help="shipped scenario name or TOML file")
     s.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
     s.add_argument("--out", metavar="DIR", help="output folder (default results/<name>/)")
+    s.add_argument("--video", action="store_true", help="also write video.mp4 (MuJoCo "
+                   "offscreen, 30 fps, 640x480) and snapshots.png (six frames, leg phases)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_run)
 
@@ -344,10 +546,29 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--duration", type=float, default=BENCH_DURATION_S, metavar="S",
                    help=f"simulated time, s (default {BENCH_DURATION_S:g})")
     s.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.add_argument("--solvers", action="store_true",
+                   help="time the generated C MPC step against the other QP solvers on the "
+                   "recorded QPs of the run")
+    s.add_argument("--fmu", action="store_true", help="also co-simulate the run as FMUs: "
+                   "controller-FMU doStep time, co-simulation real-time factor")
     s.set_defaults(func=_cmd_bench)
 
+    s = sub.add_parser("codegen", help="export the MPC step and the controller as a "
+                       "self-contained C folder, build and check it")
+    s.add_argument("--out", metavar="DIR", help="output folder (default build/codegen-<hash>/)")
+    s.add_argument("--scenario", default=CODEGEN_SCENARIO, metavar="NAME",
+                   help=f"scenario the example input is recorded from (default "
+                   f"{CODEGEN_SCENARIO})")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
+    s.add_argument("--opt", default="O2", choices=["O0", "O1", "O2", "O3", "Os"],
+                   help="the Makefile's optimisation level (default O2)")
+    s.add_argument("--no-build", action="store_true", help="write the folder, do not run make")
+    s.set_defaults(func=_cmd_codegen)
+
     s = sub.add_parser("plot", help="re-plot a saved log")
-    s.add_argument("log", metavar="LOG.npz", help="log written by 'scalf run'")
+    s.add_argument("log", metavar="LOG.npz", help="log written by 'scalf run' (or its .parts "
+                   "folder, or the run's folder)")
     s.add_argument("--out", metavar="DIR", help="output folder (default: the log's folder)")
     s.set_defaults(func=_cmd_plot)
 
@@ -361,6 +582,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="address of an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
     s.add_argument("--quiet", action="store_true", help="no progress bar or status lines")
     s.set_defaults(func=_cmd_reproduce)
+
+    from scalf_casadi.cli_fmu import add_commands as add_fmu_commands
+    add_fmu_commands(sub, set_help)  # scalf fmu controller|plant, scalf cosim
     return p
 
 
@@ -375,6 +599,9 @@ def main(argv: list[str] | None = None) -> int:
     except RunFailure as e:
         print(f"scalf: error: {_one_line(e)}", file=sys.stderr)
         return e.code
+    except KeyboardInterrupt as e:  # outside a run's own handling, e.g. while loading
+        print(f"scalf: error: {_one_line(e) if str(e) else 'interrupted'}", file=sys.stderr)
+        return 128 + getattr(e, "signum", 2)
 
 
 if __name__ == "__main__":

@@ -58,6 +58,16 @@ def section(cls: type) -> Any:
 
 
 @dataclass(frozen=True)
+class CommandStep:
+    """A change of the commanded velocity during the run."""
+
+    time: float = spec(0.0, "time from which this velocity is commanded, s", ge=0.0, le=3600.0)
+    velocity: tuple[float, float, float] = spec(
+        (0.0, 0.0, 0.0), "[vx, vy, yaw_rate] in the heading frame H, m/s and rad/s", length=3,
+        ge=-3.0, le=3.0)
+
+
+@dataclass(frozen=True)
 class CommandConfig:
     """The operator's velocity command."""
 
@@ -66,6 +76,9 @@ class CommandConfig:
         ge=-3.0, le=3.0)
     ramp_time: float = spec(1.0, "time to ramp the command from zero after the trot starts, s",
                             ge=0.0, le=60.0)
+    steps: tuple[CommandStep, ...] = spec(
+        (), "later changes of the command, TOML array of tables [[command.steps]] with time and "
+        "velocity; each change is ramped over ramp_time (none by default)")
 
 
 @dataclass(frozen=True)
@@ -235,7 +248,7 @@ class GaitConfig:
 class SwingConfig:
     """Foothold (eq. 10) and swing-foot virtual-model control."""
 
-    k_v: tuple[float, float] = spec((0.2, 0.2), "velocity-error gains k_x, k_y of eq. 10, s",
+    k_v: tuple[float, float] = spec((0.2, 0.25), "velocity-error gains k_x, k_y of eq. 10, s",
                                     length=2, ge=0.0, le=1.0)
     kp: tuple[float, float, float] = spec((3000.0, 3000.0, 3000.0),
                                           "virtual spring of the swing foot (H), N/m", length=3,
@@ -389,7 +402,9 @@ def _type_name(tp: Any) -> str:
 
 def _check_number(key: str, value: Any, tp: type, meta: dict) -> float | int:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{key}: expected a {_type_name(tp)}, got {value!r}")
+        name = _type_name(tp)
+        raise ConfigError(f"{key}: expected {'an' if name[0] in 'aeiou' else 'a'} {name}, "
+                          f"got {value!r}")
     if tp is int and not isinstance(value, int):
         raise ConfigError(f"{key}: expected an integer, got {value!r}")
     if not math.isfinite(value):
@@ -474,7 +489,8 @@ def _set_dotted(data: dict, key: str, value: Any) -> None:
     for p in parts[:-1]:
         child = node.setdefault(p, {})
         if not isinstance(child, dict):
-            raise ConfigError(f"{key}: {p} is not a table")
+            raise ConfigError(f"{key}: {p} is a value, not a table (KEY names a value inside "
+                              "tables, e.g. controller.mpc.horizon)")
         node = child
     node[parts[-1]] = value
 
@@ -507,6 +523,9 @@ def scenario_names() -> list[str]:
 def resolve_scenario_path(name_or_path: str) -> Path:
     """Path of a shipped scenario name or of a TOML file."""
     p = Path(name_or_path)
+    if p.is_dir() and not (SCENARIO_DIR / f"{name_or_path}.toml").is_file():
+        raise ConfigError(f"scenario {name_or_path!r} is a folder; give a TOML file or a shipped "
+                          f"scenario name (one of: {', '.join(scenario_names())})")
     if p.suffix == ".toml" or p.is_file():
         if not p.is_file():
             raise ConfigError(f"scenario file {name_or_path!r} does not exist")

@@ -34,7 +34,7 @@ class FakeLoop:
         self.calls = []
         self.make_log, self.error, self.partial = make_log, error, partial
 
-    def simulate(self, cfg, progress=False):
+    def simulate(self, cfg, progress=False, **hooks):
         self.calls.append((cfg, progress))
         log = self.make_log(duration=min(cfg.duration, 4.0))
         if self.error is not None:
@@ -158,14 +158,18 @@ def test_failed_run_keeps_what_exists_and_exits_nonzero(capsys, tmp_path, fake_l
     assert len(lines) == 1 and "solver diverged second line" in lines[0]
     assert "Traceback" not in captured.err
     assert (out / "config.toml").is_file()
-    assert (out / "log.npz").is_file() == partial
-    assert (out / "metrics.json").is_file() == partial
-    assert (out / "overview.png").is_file() == partial
+    # Every exit path leaves a readable log and metrics.json (no rows when none were recorded).
+    assert RunLog.load(out / "log.npz").n == (4000 if partial else 0)
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["completed"] is False
+    assert metrics["reason"] == ("boom" if partial else
+                                 "RuntimeError: solver diverged second line (before the first tick)")
+    assert (out / "overview.png").is_file()
 
 
 def test_bench_prints_the_figures_of_the_run(capsys, fake_loop):
     fake = fake_loop()
-    assert cli.main(["bench", "--duration", "3"]) == 0
+    assert cli.main(["bench", "--duration", "3", "--quiet"]) == 0
     out = capsys.readouterr().out
     cfg, progress = fake.calls[0]
     assert cfg.name == "trot-in-place" and cfg.duration == 3.0 and progress is False

@@ -33,6 +33,8 @@ _SENSOR_BLOCKS = {
     "dq": [f"{j[:-6]}_dq" for j in JOINT_NAMES],
     "tau": [f"{j[:-6]}_tau" for j in JOINT_NAMES],
 }
+SENSOR_BLOCKS: dict[str, list[str]] = _SENSOR_BLOCKS
+"""MuJoCo sensor names of each ``SENSORS`` block, in order (also used by the plant FMU)."""
 
 
 def scene_path(scene: str) -> Path:

@@ -53,7 +53,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import tempfile
+import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -106,7 +106,7 @@ class RunLog:
         _save_npz_atomic(Path(path), arrays, self.meta, compress)
 
     @classmethod
-    def load(cls, path: Path) -> "RunLog":
+    def load(cls, path: Path) -> RunLog:
         """Read a log written by :meth:`save`, or the parts a :class:`LogStream` wrote.
 
         ``path`` may be a log file, a parts folder, or a log file that does not exist while its
@@ -128,7 +128,7 @@ class RunLog:
         return cls._from_arrays(data, solves, meta)
 
     @classmethod
-    def _from_arrays(cls, data: dict, solves: dict, meta: dict) -> "RunLog":
+    def _from_arrays(cls, data: dict, solves: dict, meta: dict) -> RunLog:
         if "t" not in data:
             raise KeyError("the log has no 't' channel")
         n = min(len(v) for v in data.values())
@@ -139,15 +139,18 @@ class RunLog:
 
 
 def _save_npz_atomic(path: Path, arrays: dict, meta: dict, compress: bool) -> None:
-    """``np.savez`` to a temporary file beside ``path``, then ``os.replace`` it into place."""
+    """``np.savez`` to a temporary file beside ``path``, then ``os.replace`` it into place.
+
+    The temporary file is opened like any other (its mode follows the umask).
+    """
     arrays = {**arrays, "meta_json": np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)}
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
     try:
-        with os.fdopen(fd, "wb") as f:
+        with open(tmp, "xb") as f:
             (np.savez_compressed if compress else np.savez)(f, **arrays)
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
 
 

@@ -9,7 +9,7 @@ sensor frame only; ground truth goes to the log for metrics and plots.
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -36,13 +36,21 @@ class SimulationError(RuntimeError):
 
 
 def applied_command(cfg: ScenarioConfig, t: float) -> np.ndarray:
-    """The operator's command at time ``t``: zero while standing, then ramped to the target."""
+    """The operator's command at time ``t``: zero while standing, then ramped to the target;
+    each later ``command.steps`` entry is ramped in from the previous target over ramp_time."""
     t_trot = t - cfg.controller.gait.stand_time
     if t_trot <= 0:
         return np.zeros(3)
     ramp = cfg.command.ramp_time
-    scale = 1.0 if ramp <= 0 else min(1.0, t_trot / ramp)
-    return scale * np.asarray(cfg.command.velocity)
+
+    def blend(t_since: float) -> float:
+        return 1.0 if ramp <= 0 else min(1.0, t_since / ramp)
+
+    out = blend(t_trot) * np.asarray(cfg.command.velocity)
+    for step in sorted(cfg.command.steps, key=lambda s: s.time):
+        if t >= step.time:
+            out = out + blend(t - step.time) * (np.asarray(step.velocity) - out)
+    return out
 
 
 def simulate(cfg: ScenarioConfig, progress: bool = False,
@@ -153,6 +161,7 @@ def simulate(cfg: ScenarioConfig, progress: bool = False,
 
 def _finish(log: RunLog, plant: Scalf3Plant, wall0: float, bar) -> RunLog:
     if bar is not None:
+        bar.update(log.n - bar.n)
         bar.close()
     log.meta.update(sim_time_s=plant.time, wall_time_s=time.perf_counter() - wall0)
     return log

@@ -1,4 +1,4 @@
-"""Watching a run: an MP4 rendered offscreen by MuJoCo and a snapshot strip like the paper's Fig. 13.
+"""Watching a run: an MP4 rendered offscreen by MuJoCo and a snapshot strip (the paper's Fig. 13).
 
 Rendering never touches the simulation. During the run a :class:`FrameRecorder` (the loop's
 ``observer``) only copies the plant's ``qpos``, ``mocap_pos`` and ``mocap_quat`` at
@@ -9,7 +9,9 @@ into a separate ``MjData`` of the same model, run ``mj_forward`` there and rende
 Offscreen rendering needs an OpenGL platform chosen before ``mujoco`` is first imported: the
 package sets ``MUJOCO_GL=egl`` unless the variable is set already (``scalf_casadi/__init__.py``;
 EGL renders in software without a GPU, about 0.1-0.2 s per 640 x 480 frame on 2 cores);
-``MUJOCO_GL=osmesa`` works as well where Debian's ``libosmesa6`` is installed. The MP4 is H.264
+``MUJOCO_GL=osmesa`` works as well where Debian's ``libosmesa6`` is installed. The video is drawn
+without shadows and floor reflection (about 40 ms a frame instead of 120 ms); the snapshots with
+them. The MP4 is H.264
 (yuv420p) written through the ffmpeg binary that the ``imageio-ffmpeg`` wheel ships, so nothing is
 downloaded at run time.
 
@@ -35,7 +37,7 @@ VIDEO_SIZE = (640, 480)
 """Width and height of a frame, pixels (multiples of 16 for H.264)."""
 SNAPSHOTS = 6
 """Frames in the snapshot strip."""
-CAMERA_DISTANCE_M = 4.2
+CAMERA_DISTANCE_M = 3.0
 CAMERA_AZIMUTH_DEG = 120.0
 CAMERA_ELEVATION_DEG = -18.0
 LOOKAT_HEIGHT_M = 0.45
@@ -70,7 +72,7 @@ class FrameRecorder:
 
     def __call__(self, plant: Any) -> None:
         d = plant.data
-        if self.t and d.time < self.t[-1] + 1.0 / self.fps - 1e-9:
+        if d.time < (len(self.t) + 1) / self.fps - 1e-9:  # frame k shows t = k / fps, k >= 1
             return
         if self.model is None:
             self.model = plant.model
@@ -83,10 +85,41 @@ class FrameRecorder:
         return len(self.t)
 
 
+def check_video() -> None:
+    """Check, in well under a second, that frames can be rendered offscreen and encoded.
+
+    Raises:
+        RenderError: saying what to install or set.
+    """
+    try:
+        import imageio_ffmpeg
+
+        imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError) as e:
+        raise RenderError(f"needs imageio-ffmpeg and its ffmpeg binary (pip install "
+                          f"imageio-ffmpeg): {e}") from None
+    model = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size="1 1 .1" '
+                                           'type="plane"/></worldbody></mujoco>')
+    try:
+        renderer = mujoco.Renderer(model, height=16, width=16)
+    except Exception as e:  # noqa: BLE001 - no GL platform: say what to set
+        raise RenderError(_gl_hint(e)) from None
+    renderer.close()
+
+
+def _gl_hint(e: BaseException) -> str:
+    import os
+
+    return (f"offscreen rendering failed with MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r} "
+            f"({type(e).__name__}: {' '.join(str(e).split())}); set MUJOCO_GL=egl (or osmesa "
+            "with Debian's libosmesa6) before mujoco is first imported")
+
+
 class _FrameRenderer:
     """Renders recorded poses into RGB arrays from a private ``MjData``."""
 
-    def __init__(self, rec: FrameRecorder, size: tuple[int, int] = VIDEO_SIZE) -> None:
+    def __init__(self, rec: FrameRecorder, size: tuple[int, int] = VIDEO_SIZE,
+                 fast: bool = False) -> None:
         if rec.model is None or not len(rec):
             raise RenderError("no frame was recorded (the run ended before its first tick)")
         self.rec, self.model = rec, rec.model
@@ -99,9 +132,10 @@ class _FrameRenderer:
         try:
             self.renderer = mujoco.Renderer(self.model, height=h, width=w)
         except Exception as e:  # noqa: BLE001 - no GL platform: say what to set
-            raise RenderError(
-                f"offscreen rendering failed ({type(e).__name__}: {e}); set MUJOCO_GL=egl (or "
-                "osmesa with Debian's libosmesa6) before mujoco is first imported") from None
+            raise RenderError(_gl_hint(e)) from None
+        if fast:  # software GL: shadows and the floor's reflection triple the time of a frame
+            self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+            self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.camera.distance = CAMERA_DISTANCE_M
@@ -139,7 +173,7 @@ def write_video(rec: FrameRecorder, path: Path, progress: bool = False) -> int:
     except ImportError as e:
         raise RenderError(f"--video needs imageio-ffmpeg (pip install imageio-ffmpeg): {e}") \
             from None
-    frames = _FrameRenderer(rec)
+    frames = _FrameRenderer(rec, fast=True)
     path = Path(path)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
     bar = None
@@ -147,6 +181,7 @@ def write_video(rec: FrameRecorder, path: Path, progress: bool = False) -> int:
         from tqdm import tqdm
 
         bar = tqdm(total=len(rec), unit="frame", desc="video", mininterval=0.5)
+    done = False
     try:
         writer = imageio_ffmpeg.write_frames(str(tmp), VIDEO_SIZE, fps=rec.fps, codec="libx264",
                                              quality=7, macro_block_size=16,
@@ -160,12 +195,12 @@ def write_video(rec: FrameRecorder, path: Path, progress: bool = False) -> int:
         finally:
             writer.close()
         tmp.replace(path)
+        done = True
     except (OSError, RuntimeError) as e:
-        tmp.unlink(missing_ok=True)
-        if isinstance(e, RenderError):
-            raise
-        raise RenderError(f"encoding {path.name} failed: {e}") from None
+        raise RenderError(f"encoding {path.name} failed: {' '.join(str(e).split())}") from None
     finally:
+        if not done:  # also on Ctrl-C: no half-written video is left behind
+            tmp.unlink(missing_ok=True)
         frames.close()
         if bar is not None:
             bar.close()

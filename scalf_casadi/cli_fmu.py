@@ -1,0 +1,161 @@
+"""The FMU commands of the command line: ``scalf fmu controller|plant`` and ``scalf cosim``.
+
+``scalf fmu controller|plant [--fmi 2|3] [--out DIR] [--scenario NAME] [--set KEY=VALUE]...``
+    Build (or reuse, keyed by a hash) the controller FMU (the whole tick as CasADi-generated C,
+    DAQP linked statically) or the plant FMU (MuJoCo, the MJCF scene as a resource) into
+    ``build/fmu-<hash>/`` and copy the ``.fmu`` to ``DIR`` if given. Parameter start values come
+    from the scenario (default: the default config). Prints the path and FMPy's validation.
+``scalf cosim [--scenario NAME] [--duration S] [--fmi 2|3] [--set KEY=VALUE]... [--out DIR]``
+    Co-simulate both FMUs with FMPy as the master at the controller tick (1 ms) on NAME
+    (``trot-in-place``) and write the same files as ``scalf run`` (config.toml, log.npz,
+    metrics.json, plots, report.md) plus ``cosim.json`` (FMU paths and timings) into ``DIR``
+    (``results/cosim-<name>/``); prints the summary, the controller FMU's doStep time and the
+    co-simulation real-time factor.
+
+Registered in ``cli.py`` by :func:`add_commands`; errors go through ``cli.main``'s exit codes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+COSIM_SCENARIO = "trot-in-place"
+COSIM_DURATION_S = 10.0
+
+
+def add_commands(sub: Any, set_help: str) -> None:
+    """Add ``fmu`` and ``cosim`` to the ``scalf`` sub-command parsers."""
+    s = sub.add_parser("fmu", help="build the controller or the plant FMU (FMI 2.0 or 3.0 "
+                       "co-simulation)")
+    s.add_argument("which", choices=["controller", "plant"], help="which FMU")
+    s.add_argument("--fmi", type=int, choices=[2, 3], default=2, help="FMI version (default 2)")
+    s.add_argument("--out", metavar="DIR", help="copy the .fmu into DIR (it is built in "
+                   "build/fmu-<hash>/)")
+    s.add_argument("--scenario", metavar="NAME", help="take the parameter start values from "
+                   "this scenario (default: the default config)")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
+    s.set_defaults(func=cmd_fmu)
+
+    s = sub.add_parser("cosim", help="co-simulate the controller and plant FMUs with FMPy and "
+                       "write the same results as 'scalf run'")
+    s.add_argument("--scenario", default=COSIM_SCENARIO, metavar="NAME",
+                   help=f"scenario (default {COSIM_SCENARIO}; no disturbances, noise or faults)")
+    s.add_argument("--duration", type=float, default=COSIM_DURATION_S, metavar="S",
+                   help=f"simulated time, s (default {COSIM_DURATION_S:g})")
+    s.add_argument("--fmi", type=int, choices=[2, 3], default=2, help="FMI version (default 2)")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
+    s.add_argument("--out", metavar="DIR", help="output folder (default results/cosim-<name>/)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_cosim)
+
+
+def _scenario(name: str | None, sets: list[str] | None) -> Any:
+    from scalf_casadi.config import ScenarioConfig, load_scenario
+
+    if name is None and not sets:
+        return ScenarioConfig()
+    return load_scenario(name or COSIM_SCENARIO, sets or [])
+
+
+def cmd_fmu(args: argparse.Namespace) -> int:
+    from scalf_casadi.cli import RunFailure, _one_line, _prepare_out_dir
+    from scalf_casadi.codegen.build import CompilerNotFound
+    from scalf_casadi.fmu.build import build_controller_fmu, build_plant_fmu
+
+    cfg = _scenario(args.scenario, args.set)
+    out = _prepare_out_dir(Path(args.out)) if args.out else None
+    try:
+        if args.which == "controller":
+            b = build_controller_fmu(cfg.controller, args.fmi, out_dir=out)
+        else:
+            b = build_plant_fmu(cfg.plant, args.fmi, out_dir=out)
+    except CompilerNotFound as e:
+        raise RunFailure(_one_line(e)) from None
+    except (RuntimeError, OSError) as e:
+        raise RunFailure(f"building the {args.which} FMU failed: {_one_line(e)}") from None
+    from fmpy.validation import validate_fmu
+
+    problems = validate_fmu(str(b.path))
+    how = "reused" if b.reused else f"compiled in {b.compile_s:.1f} s"
+    print(f"{b.path} (FMI {args.fmi}.0 co-simulation, {b.table.n_variables} variables; {how})")
+    print(f"FMPy validation: {'no problem' if not problems else f'{len(problems)} problems'}")
+    for p in problems:
+        print(f"  {p}")
+    return 1 if problems else 0
+
+
+def cmd_cosim(args: argparse.Namespace) -> int:
+    from scalf_casadi.cli import (RunFailure, _one_line, _prepare_out_dir, _summary,
+                                  _write_results)
+    from scalf_casadi.config import ConfigError, load_scenario, to_toml
+    from scalf_casadi.sim.cosim import cosimulate
+    from scalf_casadi.sim.metrics import nan_to_none
+
+    if not args.duration > 0:
+        from scalf_casadi.cli import UsageError
+        raise UsageError(f"--duration must be > 0 s, got {args.duration}")
+    cfg = load_scenario(args.scenario, [*(args.set or []), f"duration={args.duration!r}"])
+    out = Path(args.out) if args.out else Path("results") / f"cosim-{cfg.name}"
+    _prepare_out_dir(out)
+    (out / "config.toml").write_text(to_toml(cfg))
+    try:
+        log = cosimulate(cfg, args.fmi, progress=not args.quiet)
+    except ConfigError:
+        raise
+    except KeyboardInterrupt:
+        raise RunFailure("interrupted", code=130) from None
+    except Exception as exc:  # noqa: BLE001 - one line; partial results kept
+        partial = getattr(exc, "log", None)
+        note = ""
+        if partial is not None:
+            _write_results(partial, cfg, out, strict=False)
+            _write_cosim_json(partial, out)
+            note = f"; partial results in {out}/"
+        raise RunFailure(f"co-simulation failed: {type(exc).__name__}: {_one_line(exc)}{note}"
+                         ) from None
+    metrics, _ = _write_results(log, cfg, out)
+    _write_cosim_json(log, out)
+    print(_summary(nan_to_none(metrics), cfg, out))
+    for line in timing_lines(log.meta["timing"], args.fmi):
+        print(line)
+    return 0
+
+
+def timing_lines(timing: dict, fmi_version: int) -> list[str]:
+    """The co-simulation's timing figures as text (also for ``scalf bench``)."""
+    c, cs, cp = (timing["controller_step_us"], timing["controller_solve_step_us"],
+                 timing["controller_plain_step_us"])
+    p = timing["plant_step_us"]
+    return [
+        f"  FMI {fmi_version}.0 co-simulation (FMPy master, 1 ms): controller FMU doStep "
+        f"median {c['median']:.1f} us (p99 {c['p99']:.1f} us; with an MPC solve median "
+        f"{cs['median']:.1f} us, without {cp['median']:.1f} us), plant FMU doStep median "
+        f"{p['median']:.1f} us; real-time factor {timing['real_time_factor']:.1f} x",
+    ]
+
+
+def _write_cosim_json(log: Any, out: Path) -> None:
+    from scalf_casadi.sim.metrics import nan_to_none
+
+    meta = {k: log.meta.get(k) for k in ("fmi_version", "fmus", "timing")}
+    (out / "cosim.json").write_text(json.dumps(nan_to_none(meta), indent=2) + "\n")
+
+
+def bench_fmu(cfg: Any, quiet: bool = True) -> None:
+    """``scalf bench --fmu``: co-simulate ``cfg`` as FMUs (FMI 2.0 and 3.0), print the timings."""
+    from scalf_casadi.cli import RunFailure, _one_line
+    from scalf_casadi.sim.cosim import cosimulate
+
+    for v in (2, 3):
+        try:
+            log = cosimulate(cfg, v, progress=not quiet)
+        except Exception as exc:  # noqa: BLE001 - one line
+            raise RunFailure(f"FMU co-simulation failed: {type(exc).__name__}: "
+                             f"{_one_line(exc)}") from None
+        status = "fell" if log.meta["fell"] else f"{log.meta['sim_time_s']:.1f} s, no fall"
+        print(f"scalf bench --fmu: {cfg.name} co-simulated ({status})")
+        for line in timing_lines(log.meta["timing"], v):
+            print(line)

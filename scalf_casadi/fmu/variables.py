@@ -1,0 +1,500 @@
+"""FMU variable tables: one table per FMU, built from the layouts, the only source of truth.
+
+A :class:`VariableTable` is a list of :class:`Block` s, each one layout (``signals.SENSORS``,
+``controller.CTRL_PARAMS``, ``state.MPC_PARAMS``, ...) with one causality. Every scalar of a block
+is one FMI Float64 variable named ``<layout>.<field>`` (size 1) or ``<layout>.<field>[i]``
+(structured naming); value references are assigned once, here, in block order, after
+``time`` (value reference 0). A block's scalars have consecutive value references, so the C
+side sees a block as one contiguous ``double`` vector (``inst->v + VR_<BLOCK>``) that it hands
+to the CasADi-generated functions without copying.
+
+From a table come:
+
+* ``modelDescription.xml`` for FMI 2.0 and FMI 3.0 co-simulation (:meth:`model_description`);
+* ``config.h`` (:meth:`config_h`): the model identifier, the instantiation token, the value
+  reference and size of every block and the offset of every field (``VR_SENSORS``,
+  ``SENSORS_QUAT``, ``N_SENSORS_QUAT``, ...), and the per-variable causality, start, min, max
+  and name tables the shared FMI glue checks ``set`` calls against.
+
+Ranges (FMI ``min``/``max``, inclusive) are given where the physics fixes them (positive masses,
+``mu > 0``, at least one tick, ...); the C glue rejects an out-of-range parameter with an error.
+"""
+
+from __future__ import annotations
+
+import uuid
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from scalf_casadi.conventions import JOINT_NAMES, LEGS, N_JOINTS, N_LEGS
+from scalf_casadi.layout import Field, Layout
+
+CAUSALITIES = ("independent", "parameter", "input", "output")
+
+Range = tuple[float | None, float | None]
+
+# --------------------------------------------------------------------------------------------
+# Layouts that only the FMUs define (the others come from signals, controller, model.state)
+
+ACTUATORS = Layout("actuators", [
+    Field("tau", N_JOINTS, "N m", "joint torque command, legs FL FR RL RR x (hip, thigh, calf)"),
+])
+"""Controller output = plant input."""
+
+PLANT_PARAMS = Layout("plant_params", [
+    Field("com_offset", 3, "m", "true trunk CoM relative to the trunk centre, B"),
+    Field("trunk_mass", 1, "kg", "trunk mass"),
+    Field("friction", 1, "1", "foot-floor sliding friction coefficient"),
+    Field("timestep", 1, "s", "physics step (doStep takes whole multiples of it)"),
+])
+"""Parameters of the plant FMU (values of ``config.PlantConfig``)."""
+
+TRUTH = Layout("truth", [
+    Field("p_W", 3, "m", "trunk-centre position, W"),
+    Field("rpy", 3, "rad", "roll, pitch, yaw of B in W"),
+    Field("v_H", 3, "m/s", "trunk-centre velocity in the heading frame H"),
+    Field("yaw_rate", 1, "rad/s", "yaw rate"),
+    Field("height", 1, "m", "trunk-centre height above the floor"),
+    Field("fz", N_LEGS, "N", "vertical contact force on each foot"),
+    Field("trunk_contact", 1, "1", "1 while the trunk box touches the floor (a fall)"),
+])
+"""Ground truth of the plant FMU, for metrics (not for the controller)."""
+
+#: Labels of the scalars of a field, used in the descriptions (matched by name and size).
+LABELS: dict[str, tuple[str, ...]] = {
+    "q": JOINT_NAMES, "dq": JOINT_NAMES, "tau": JOINT_NAMES, "tau_max": JOINT_NAMES,
+    "stance": LEGS, "contact_fz": LEGS, "fz": LEGS,
+    "quat": ("w", "x", "y", "z"), "rpy": ("roll", "pitch", "yaw"),
+    "velocity": ("vx", "vy", "yaw rate"),
+}
+
+#: Per-scalar units where one field mixes units.
+UNITS: dict[tuple[str, str], tuple[str, ...]] = {
+    ("command", "velocity"): ("m/s", "m/s", "rad/s"),
+}
+
+_POS: Range = (0.0, None)
+
+CTRL_RANGES: dict[str, Range] = {
+    "dt": (1e-4, 1e-2), "height": (0.3, 0.85), "period": (0.2, 5.0),
+    "step_height": (0.0, 0.3), "stand_time": (0.0, 60.0), "k_v": (0.0, 2.0),
+    "swing_kp": _POS, "swing_kd": _POS, "stand_kp": _POS, "stand_kd": _POS,
+    "stand_kp_rot": _POS, "stand_kd_rot": _POS, "velocity_gain": _POS, "height_gain": _POS,
+    "decimation": (1.0, 1000.0), "trunk_mass": (1.0, 2000.0), "foot_radius": (0.0, 0.2),
+    "tau_max": _POS, "adapt_com": (0.0, 1.0), "identify_payload": (0.0, 1.0),
+    "k_py": (0.0, 10.0), "k_dy": (0.0, 1.0), "k_px": (0.0, 1.0), "k_dx": (0.0, 0.1),
+    "window": (1.0, None),  # upper bound: the ring buffer, see controller_table
+    "force_threshold": _POS, "pyl_samples": (1.0, None), "cabin": (-0.7, 0.7),
+    "detect_mass": (1e-3, 1000.0), "settle_time": (0.0, 60.0), "stand_window": (1e-3, 60.0),
+    "pyl_method": (0.0, 1.0), "safe_tilt": (1e-3, 3.1416), "safe_damping": _POS,
+}
+"""Inclusive ranges of ``CTRL_PARAMS`` (strictly positive values get a small positive min)."""
+
+MPC_RANGES: dict[str, Range] = {
+    "m_r": (1.0, 2000.0), "inertia": (1e-3, None), "mu": (1e-3, 2.0), "fz_max": (1.0, None),
+    "q_theta": _POS, "q_p": _POS, "q_omega": _POS, "q_v": _POS, "r_force": (1e-12, None),
+}
+"""Inclusive ranges of ``MPC_PARAMS`` (the condensed Hessian needs r_force > 0)."""
+
+PLANT_RANGES: dict[str, Range] = {
+    "com_offset": (-0.3, 0.3), "trunk_mass": (1.0, 2000.0), "friction": (1e-3, 3.0),
+    "timestep": (1e-5, 5e-3),
+}
+"""Inclusive ranges of :data:`PLANT_PARAMS` (those of ``config.PlantConfig``)."""
+
+
+# --------------------------------------------------------------------------------------------
+# The table
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One FMI Float64 scalar.
+
+    Attributes:
+        name: FMI name (structured convention).
+        vr: value reference (also its index in the C value vector).
+        causality: one of :data:`CAUSALITIES`.
+        start: start value (None for ``time``; outputs are ``calculated``, their start is only
+            the C initial value).
+        min, max: inclusive range or None.
+        unit: unit ("" for none).
+        description: meaning, frame and (for arrays) which element.
+        block: C name of the block (``SENSORS``), or ``TIME``.
+        index: index of the scalar in its block.
+    """
+
+    name: str
+    vr: int
+    causality: str
+    start: float | None
+    min: float | None
+    max: float | None
+    unit: str
+    description: str
+    block: str
+    index: int
+
+
+@dataclass(frozen=True)
+class Block:
+    """One layout as a block of variables of one causality.
+
+    Attributes:
+        layout: the layout; its name prefixes the variable names.
+        causality: ``parameter``, ``input`` or ``output``.
+        start: start values (layout size; outputs too: the value before the first step).
+        ranges: inclusive range per field name.
+    """
+
+    layout: Layout
+    causality: str
+    start: np.ndarray
+    ranges: Mapping[str, Range] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.causality not in CAUSALITIES[1:]:
+            raise ValueError(f"block {self.layout.name}: bad causality {self.causality!r}")
+        start = np.asarray(self.start, dtype=float).ravel()
+        if start.size != self.layout.size:
+            raise ValueError(f"block {self.layout.name}: {start.size} start values for "
+                             f"{self.layout.size} scalars")
+        if not np.all(np.isfinite(start)):
+            raise ValueError(f"block {self.layout.name}: non-finite start values")
+        object.__setattr__(self, "start", start)
+        unknown = set(self.ranges) - set(self.layout.names)
+        if unknown:
+            raise ValueError(f"block {self.layout.name}: ranges for unknown fields {unknown}")
+
+    @property
+    def c_name(self) -> str:
+        return self.layout.name.upper()
+
+
+@dataclass(frozen=True)
+class VariableTable:
+    """The variables of one FMU; value references are assigned in block order after ``time``.
+
+    Attributes:
+        identifier: FMI model identifier (the binary's name).
+        description: one line.
+        blocks: the blocks in value-reference order.
+        step_size: default communication step (and fixed internal step), s.
+        stop_time: default experiment stop time, s.
+    """
+
+    identifier: str
+    description: str
+    blocks: tuple[Block, ...]
+    step_size: float = 1e-3
+    stop_time: float = 10.0
+
+    def __post_init__(self) -> None:
+        names = [b.layout.name for b in self.blocks]
+        if len(set(names)) != len(names):
+            raise ValueError(f"{self.identifier}: duplicate block names {names}")
+
+    # -- value references ---------------------------------------------------------------------
+
+    def first_vr(self, block: str) -> int:
+        """Value reference of the first scalar of block ``block`` (layout name)."""
+        vr = 1
+        for b in self.blocks:
+            if b.layout.name == block:
+                return vr
+            vr += b.layout.size
+        raise KeyError(f"{self.identifier}: no block {block!r}")
+
+    def block(self, name: str) -> Block:
+        for b in self.blocks:
+            if b.layout.name == name:
+                return b
+        raise KeyError(f"{self.identifier}: no block {name!r}")
+
+    def vrs(self, block: str, field_name: str | None = None) -> list[int]:
+        """Value references of a block (or of one field of it), in layout order."""
+        b = self.block(block)
+        first = self.first_vr(block)
+        sl = slice(0, b.layout.size) if field_name is None else b.layout.slice(field_name)
+        return list(range(first + sl.start, first + sl.stop))
+
+    @property
+    def n_variables(self) -> int:
+        return 1 + sum(b.layout.size for b in self.blocks)
+
+    def variables(self) -> list[Variable]:
+        """Every variable, ``time`` first, in value-reference order."""
+        out = [Variable("time", 0, "independent", None, None, None, "s",
+                        "simulation time", "TIME", 0)]
+        vr = 1
+        for b in self.blocks:
+            for f in b.layout.fields:
+                lo, hi = b.ranges.get(f.name, (None, None))
+                labels = LABELS.get(f.name)
+                units = UNITS.get((b.layout.name, f.name))
+                for i in range(f.size):
+                    k = b.layout.slice(f.name).start + i
+                    name = (f"{b.layout.name}.{f.name}" if f.size == 1
+                            else f"{b.layout.name}.{f.name}[{i}]")
+                    desc = f.doc
+                    if f.size > 1:
+                        label = labels[i] if labels and len(labels) == f.size else f"element {i}"
+                        desc = f"{f.doc} ({label})"
+                    unit = units[i] if units else f.unit
+                    out.append(Variable(name, vr, b.causality, float(b.start[k]), lo, hi, unit,
+                                        desc, b.c_name, k))
+                    vr += 1
+        return out
+
+    def guid(self, digest: str) -> str:
+        """Instantiation token (FMI 2 guid) derived from the build hash."""
+        return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"scalf_casadi/{self.identifier}/"
+                                                        f"{digest}")) + "}"
+
+    # -- modelDescription.xml -------------------------------------------------------------------
+
+    def model_description(self, fmi_version: int, guid: str, generation_tool: str,
+                          generation_date: str | None = None) -> str:
+        """``modelDescription.xml`` text for FMI ``fmi_version`` (2 or 3) co-simulation."""
+        if fmi_version not in (2, 3):
+            raise ValueError(f"FMI version {fmi_version!r} is not 2 or 3")
+        variables = self.variables()
+        units = sorted({v.unit for v in variables if v.unit})
+        date = f" generationDateAndTime={quoteattr(generation_date)}" if generation_date else ""
+        head = [
+            '<?xml version="1.0" encoding="UTF-8"?>',
+            f'<fmiModelDescription fmiVersion="{fmi_version}.0" '
+            f'modelName={quoteattr(self.identifier)} '
+            + (f'guid="{guid}"' if fmi_version == 2 else f'instantiationToken="{guid}"')
+            + f' description={quoteattr(self.description)} '
+            f'generationTool={quoteattr(generation_tool)}{date} '
+            'variableNamingConvention="structured"'
+            + (' numberOfEventIndicators="0"' if fmi_version == 2 else "") + ">",
+        ]
+        if fmi_version == 2:
+            head.append(f'  <CoSimulation modelIdentifier="{self.identifier}" '
+                        'canHandleVariableCommunicationStepSize="true" '
+                        'canNotUseMemoryManagementFunctions="true" '
+                        'canGetAndSetFMUstate="false" canSerializeFMUstate="false"/>')
+        else:
+            head.append(f'  <CoSimulation modelIdentifier="{self.identifier}" '
+                        'canHandleVariableCommunicationStepSize="true" '
+                        f'fixedInternalStepSize="{_num(self.step_size)}" '
+                        'canGetAndSetFMUState="false" canSerializeFMUState="false" '
+                        'hasEventMode="false"/>')
+        lines = head
+        lines.append("  <UnitDefinitions>")
+        lines += [f"    <Unit name={quoteattr(u)}/>" for u in units]
+        lines.append("  </UnitDefinitions>")
+        lines.append("  <LogCategories>")
+        for cat, doc in LOG_CATEGORIES:
+            lines.append(f'    <Category name="{cat}" description={quoteattr(doc)}/>')
+        lines.append("  </LogCategories>")
+        lines.append(f'  <DefaultExperiment startTime="0" stopTime="{_num(self.stop_time)}" '
+                     f'stepSize="{_num(self.step_size)}"/>')
+        lines.append("  <ModelVariables>")
+        for v in variables:
+            lines += _variable_xml(v, fmi_version)
+        lines.append("  </ModelVariables>")
+        outputs = [v for v in variables if v.causality == "output"]
+        lines.append("  <ModelStructure>")
+        if fmi_version == 2:
+            index = {v.vr: k + 1 for k, v in enumerate(variables)}
+            lines.append("    <Outputs>")
+            # Co-simulation outputs change in doStep only: no direct feedthrough.
+            lines += [f'      <Unknown index="{index[v.vr]}" dependencies=""/>' for v in outputs]
+            lines.append("    </Outputs>")
+            lines.append("    <InitialUnknowns>")
+            lines += [f'      <Unknown index="{index[v.vr]}"/>' for v in outputs]
+            lines.append("    </InitialUnknowns>")
+        else:
+            lines += [f'    <Output valueReference="{v.vr}" dependencies=""/>' for v in outputs]
+            lines += [f'    <InitialUnknown valueReference="{v.vr}"/>' for v in outputs]
+        lines.append("  </ModelStructure>")
+        lines.append("</fmiModelDescription>")
+        return "\n".join(lines) + "\n"
+
+    # -- config.h ---------------------------------------------------------------------------
+
+    def config_h(self, guid: str, extra: str = "") -> str:
+        """The C header of value references, offsets and per-variable tables (see module doc).
+
+        ``extra`` (C text) is appended before the closing ``#endif``: model-specific constants.
+        """
+        variables = self.variables()
+        n = len(variables)
+        L = [f"/* config.h of {self.identifier}: generated by scalf_casadi.fmu.variables from",
+             " * the FMU's variable table (which also wrote modelDescription.xml). Do not edit. */",
+             "#ifndef CONFIG_H", "#define CONFIG_H", "",
+             f"#define MODEL_IDENTIFIER {self.identifier}",
+             f'#define MODEL_NAME "{self.identifier}"',
+             f'#define INSTANTIATION_TOKEN "{guid}"',
+             f"#define N_VARIABLES {n}",
+             f"#define DEFAULT_STEP_SIZE {_num(self.step_size)}", "",
+             "/* value reference 0 */", "#define VR_TIME 0", ""]
+        for b in self.blocks:
+            first = self.first_vr(b.layout.name)
+            L.append(f"/* block {b.layout.name}: {b.causality}, {b.layout.size} scalars, "
+                     f"value references {first}..{first + b.layout.size - 1} */")
+            L.append(f"#define VR_{b.c_name} {first}")
+            L.append(f"#define N_{b.c_name} {b.layout.size}")
+            for f in b.layout.fields:
+                c = f"{b.c_name}_{f.name.upper()}"
+                L.append(f"#define {c} {b.layout.slice(f.name).start}  /* offset; {f.unit or '-'}"
+                         f": {_c_comment(f.doc)} */")
+                L.append(f"#define N_{c} {f.size}")
+            L.append("")
+        L += ["enum { CAUSALITY_INDEPENDENT, CAUSALITY_PARAMETER, CAUSALITY_INPUT, "
+              "CAUSALITY_OUTPUT };", "",
+              "#ifdef CONFIG_TABLES  /* defined by the glue (instance.c) only */",
+              "#include <math.h>"]
+        caus = {c: i for i, c in enumerate(CAUSALITIES)}
+        L.append(f"static const unsigned char VAR_CAUSALITY[{n}] = {{")
+        L += _c_rows([str(caus[v.causality]) for v in variables])
+        L.append("};")
+        L.append(f"static const double VAR_START[{n}] = {{")
+        L += _c_rows([_c_num(v.start if v.start is not None else 0.0) for v in variables])
+        L.append("};")
+        L.append(f"static const double VAR_MIN[{n}] = {{")
+        L += _c_rows([_c_num(v.min) if v.min is not None else "-INFINITY" for v in variables])
+        L.append("};")
+        L.append(f"static const double VAR_MAX[{n}] = {{")
+        L += _c_rows([_c_num(v.max) if v.max is not None else "INFINITY" for v in variables])
+        L.append("};")
+        L.append(f"static const char* const VAR_NAME[{n}] = {{")
+        L += _c_rows([f'"{v.name}"' for v in variables], per_line=4)
+        L.append("};")
+        L.append("#endif  /* CONFIG_TABLES */")
+        if extra:
+            L += ["", extra.rstrip()]
+        L += ["", "#endif  /* CONFIG_H */", ""]
+        return "\n".join(L)
+
+
+LOG_CATEGORIES = (
+    ("logStatusError", "errors: bad calls and values (always logged)"),
+    ("logStatusWarning", "warnings"),
+    ("logEvents", "instantiation, initialisation, step-size changes"),
+)
+
+
+def _num(x: float) -> str:
+    return repr(float(x))
+
+
+def _c_num(x: float) -> str:
+    s = repr(float(x))
+    return s if any(c in s for c in ".en") else s + ".0"
+
+
+def _c_comment(s: str) -> str:
+    return s.replace("*/", "* /")
+
+
+def _c_rows(items: Sequence[str], per_line: int = 8) -> list[str]:
+    return ["    " + ", ".join(items[i:i + per_line]) + ","
+            for i in range(0, len(items), per_line)]
+
+
+def _variable_xml(v: Variable, fmi_version: int) -> list[str]:
+    attrs = f"name={quoteattr(v.name)} valueReference=\"{v.vr}\""
+    desc = f" description={quoteattr(v.description)}" if v.description else ""
+    if v.causality == "independent":
+        kind = 'causality="independent" variability="continuous"'
+    elif v.causality == "parameter":
+        kind = 'causality="parameter" variability="fixed" initial="exact"'
+    elif v.causality == "input":
+        kind = 'causality="input" variability="continuous"'
+    else:
+        kind = 'causality="output" variability="continuous" initial="calculated"'
+    typed = []
+    if v.causality in ("parameter", "input"):
+        typed.append(f'start="{_num(v.start)}"')
+    if v.unit:
+        typed.append(f"unit={quoteattr(v.unit)}")
+    if v.min is not None:
+        typed.append(f'min="{_num(v.min)}"')
+    if v.max is not None:
+        typed.append(f'max="{_num(v.max)}"')
+    t = " ".join(typed)
+    if fmi_version == 2:
+        return [f"    <ScalarVariable {attrs} {kind}{desc}>",
+                f"      <Real{' ' + t if t else ''}/>",
+                "    </ScalarVariable>"]
+    return [f"    <Float64 {attrs} {kind}{desc}{' ' + t if t else ''}/>"]
+
+
+# --------------------------------------------------------------------------------------------
+# The two FMUs
+
+
+CONTROLLER_IDENTIFIER = "scalf3_controller"
+PLANT_IDENTIFIER = "scalf3_plant"
+
+
+def controller_table(params: np.ndarray, mpc_params: np.ndarray,
+                     status_layout: Layout) -> VariableTable:
+    """Variables of the controller FMU.
+
+    Args:
+        params: start values, layout ``CTRL_PARAMS`` (``controller_params(cfg, robot)``).
+        mpc_params: start values, layout ``MPC_PARAMS`` (``params_vector(...)``).
+        status_layout: the extra outputs (see ``fmu.build.CONTROLLER_STATUS``).
+    """
+    from scalf_casadi.control.controller import CTRL_PARAMS, ESTIMATE
+    from scalf_casadi.estimation.com import WINDOW_MAX
+    from scalf_casadi.model.state import MPC_PARAMS
+    from scalf_casadi.signals import COMMAND, SENSORS
+
+    ctrl_ranges = {k: v for k, v in CTRL_RANGES.items() if k in CTRL_PARAMS.names}
+    if "window" in ctrl_ranges:
+        ctrl_ranges["window"] = (1.0, float(WINDOW_MAX))
+    mpc_ranges = {k: v for k, v in MPC_RANGES.items() if k in MPC_PARAMS.names}
+    sensors0 = np.zeros(SENSORS.size)
+    sensors0[SENSORS.slice("quat").start] = 1.0  # identity attitude
+    return VariableTable(
+        identifier=CONTROLLER_IDENTIFIER,
+        description="Scalf-III convex-MPC trot controller (state estimation, gait, swing, MPC "
+                    "with DAQP, CoM and payload estimation) as CasADi-generated C",
+        blocks=(
+            Block(CTRL_PARAMS, "parameter", params, ctrl_ranges),
+            Block(MPC_PARAMS, "parameter", mpc_params, mpc_ranges),
+            Block(SENSORS, "input", sensors0),
+            Block(COMMAND, "input", np.zeros(COMMAND.size)),
+            Block(ACTUATORS, "output", np.zeros(ACTUATORS.size)),
+            Block(ESTIMATE, "output", np.zeros(ESTIMATE.size)),
+            Block(status_layout, "output", np.zeros(status_layout.size)),
+        ),
+        step_size=float(np.asarray(params)[CTRL_PARAMS.index("dt")]))
+
+
+def plant_table(plant_params: np.ndarray) -> VariableTable:
+    """Variables of the plant FMU.
+
+    Args:
+        plant_params: start values, layout :data:`PLANT_PARAMS`. The outputs are
+            ``calculated``: the FMU fills them from the home keyframe at initialisation.
+    """
+    from scalf_casadi.signals import SENSORS
+
+    return VariableTable(
+        identifier=PLANT_IDENTIFIER,
+        description="Scalf-III in MuJoCo (MJCF scene as a resource): joint torques in, the "
+                    "sensor frame and ground truth out; starts at the home keyframe",
+        blocks=(
+            Block(PLANT_PARAMS, "parameter", plant_params, PLANT_RANGES),
+            Block(ACTUATORS, "input", np.zeros(ACTUATORS.size)),
+            Block(SENSORS, "output", np.zeros(SENSORS.size)),
+            Block(TRUTH, "output", np.zeros(TRUTH.size)),
+        ),
+        step_size=float(np.asarray(plant_params)[PLANT_PARAMS.index("timestep")]))
+
+
+def plant_params_vector(plant_cfg) -> np.ndarray:
+    """Pack :data:`PLANT_PARAMS` from a ``config.PlantConfig``."""
+    return PLANT_PARAMS.pack(dict(com_offset=plant_cfg.com_offset,
+                                  trunk_mass=plant_cfg.trunk_mass,
+                                  friction=plant_cfg.friction, timestep=plant_cfg.timestep))

@@ -1,0 +1,159 @@
+"""Robustness campaign (issue 5): a 10-minute soak and 100 seeded pendulum pushes.
+
+``run_campaign(out_dir)`` writes ``robustness.md`` and ``robustness.json``:
+
+- Soak: 10 min of simulated trot (in place, then 0.5 m/s from 5 min on) with the true CoM at
+  [0.1, -0.05, 0] m and adaptation on; no fall, no fault, and the CoM estimate within 1 cm of
+  the truth throughout the last 9 minutes.
+- Pushes: ``n`` runs, each struck once by a pendulum bob of 50-100 kg from a random side at a
+  random gait phase (seeded); a run survives if it does not fall within 3 s of the release.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from scalf_casadi.config import load_scenario
+from scalf_casadi.sim.metrics import compute_metrics, metrics_json
+
+SOAK_OVERRIDES = ("plant.com_offset=[0.1, -0.05, 0.0]",
+                  "command.steps=[{time=300.0, velocity=[0.5, 0.0, 0.0]}]")
+SOAK_SETTLE_S = 60.0
+"""The soak's CoM check covers everything after the first minute (the last 9 minutes)."""
+PUSH_MASS_KG = (50.0, 100.0)
+PUSH_DIRECTIONS = ("left", "right", "front", "back")
+PUSH_RELEASE_S = 3.0
+"""Earliest release; a random fraction of a gait cycle is added (random phase)."""
+PUSH_AFTER_S = 3.0
+"""Simulated time after the release."""
+
+
+def soak(duration: float = 600.0, progress: bool = True) -> dict:
+    """The soak run; returns its figures (and the metrics of the run)."""
+    from scalf_casadi.sim.loop import simulate
+
+    cfg = load_scenario("trot-in-place", [f"duration={duration}", *SOAK_OVERRIDES])
+    log = simulate(cfg, progress=progress)
+    m = compute_metrics(log, cfg)
+    t = log["t"]
+    late = t >= SOAK_SETTLE_S
+    err = np.abs(log["est_com"][late] - log["truth_com"][late])
+    return {
+        "duration_s": float(t[-1]) if t.size else 0.0, "fell": m["fell"], "faults": m["faults"],
+        "com_true_m": m["com"]["true_m"],
+        "com_error_max_cm_after_60s": (100 * err.max(axis=0)).tolist() if err.size else None,
+        "com_error_median_cm_after_60s": (100 * np.median(err, axis=0)).tolist()
+        if err.size else None,
+        "roll_rms_deg": m["roll_deg"]["rms"], "pitch_rms_deg": m["pitch_deg"]["rms"],
+        "velocity_mean_mps": m["velocity_mps"]["mean"],
+        "real_time_factor": m["real_time_factor"],
+    }
+
+
+def push_cases(n: int, seed: int) -> list[dict]:
+    """The seeded push cases: bob mass, side and release time (gait phase)."""
+    rng = np.random.default_rng(seed)
+    period = 1.0 / load_scenario("trot-in-place").controller.gait.frequency_hz
+    cases = []
+    for i in range(n):
+        cases.append({
+            "case": i, "mass_kg": float(np.round(rng.uniform(*PUSH_MASS_KG), 1)),
+            "direction": PUSH_DIRECTIONS[int(rng.integers(len(PUSH_DIRECTIONS)))],
+            "release_s": float(np.round(PUSH_RELEASE_S + rng.uniform(0.0, period), 3)),
+        })
+    return cases
+
+
+def run_push(case: dict) -> dict:
+    """One push run (a worker process)."""
+    from scalf_casadi.sim.loop import simulate
+
+    overrides = [f"duration={case['release_s'] + PUSH_AFTER_S}",
+                 f"pendulum.mass={case['mass_kg']}",
+                 f'pendulum.impacts=[{{time={case["release_s"]}, '
+                 f'direction="{case["direction"]}"}}]']
+    cfg = load_scenario("trot-in-place", overrides)
+    log = simulate(cfg)
+    m = compute_metrics(log, cfg)
+    return {**case, "fell": m["fell"], "fall_time_s": m["fall_time_s"],
+            "roll_max_deg": m["roll_deg"]["max_abs"], "pitch_max_deg": m["pitch_deg"]["max_abs"]}
+
+
+def pushes(n: int = 100, seed: int = 0, workers: int = 2) -> list[dict]:
+    """All push runs, in parallel processes."""
+    from scalf_casadi.control.controller import Controller, ControllerProblem
+
+    Controller(ControllerProblem.from_config(load_scenario("trot-in-place").controller))
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(run_push, push_cases(n, seed)))
+
+
+def run_campaign(out_dir: Path, soak_s: float = 600.0, n_pushes: int = 100, seed: int = 0,
+                 workers: int = 2, progress: bool = True) -> dict:
+    """Soak and pushes; writes ``robustness.json`` and ``robustness.md`` into ``out_dir``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    result = {"soak": soak(soak_s, progress), "pushes": pushes(n_pushes, seed, workers)}
+    result["wall_time_s"] = time.perf_counter() - t0
+    (out_dir / "robustness.json").write_text(metrics_json(result))
+    (out_dir / "robustness.md").write_text(_markdown(result, seed))
+    return result
+
+
+def _markdown(r: dict, seed: int) -> str:
+    s, p = r["soak"], r["pushes"]
+    survived = sum(not c["fell"] for c in p)
+    fell = [c for c in p if c["fell"]]
+    lines = [
+        "# Robustness campaign", "",
+        f"Generated by `scalf robustness` in {r['wall_time_s']:.0f} s of wall time.", "",
+        "## Soak", "",
+        f"{s['duration_s']:.0f} s of simulated trot: in place, then 0.5 m/s from 300 s on; true "
+        f"CoM {s['com_true_m']} m, adaptation on.", "",
+        "| figure | value | required |", "|---|---|---|",
+        f"| fell | {s['fell']} | no |",
+        f"| faults | {s['faults']} | none |",
+        f"| max CoM error after 60 s [cm] (x, y) | {_fmt(s['com_error_max_cm_after_60s'])} | "
+        "< 1 |",
+        f"| median CoM error after 60 s [cm] (x, y) | "
+        f"{_fmt(s['com_error_median_cm_after_60s'])} | |",
+        f"| roll / pitch rms [deg] | {s['roll_rms_deg']:.3f} / {s['pitch_rms_deg']:.3f} | |",
+        f"| real-time factor | {s['real_time_factor']:.1f} | |", "",
+        "## Pendulum pushes", "",
+        f"{len(p)} runs (seed {seed}), each struck once by a bob of 50-100 kg on a 0.7 m string "
+        "released from horizontal, from a random side at a random gait phase; a run survives "
+        f"if it does not fall within {PUSH_AFTER_S:.0f} s of the release.", "",
+        f"**{survived} of {len(p)} survived** (required: at least 95).", "",
+    ]
+    if fell:
+        lines += ["Runs that fell:", "", "| case | bob [kg] | from | release [s] | fell at [s] |",
+                  "|---|---|---|---|---|"]
+        lines += [f"| {c['case']} | {c['mass_kg']} | {c['direction']} | {c['release_s']} | "
+                  f"{c['fall_time_s']:.2f} |" for c in fell]
+        lines.append("")
+    by_mass = {}
+    for c in p:
+        key = "50-75 kg" if c["mass_kg"] < 75 else "75-100 kg"
+        by_mass.setdefault(key, [0, 0])
+        by_mass[key][0] += not c["fell"]
+        by_mass[key][1] += 1
+    lines += ["| bob mass | survived |", "|---|---|"]
+    lines += [f"| {k} | {v[0]} / {v[1]} |" for k, v in sorted(by_mass.items())]
+    return "\n".join(lines) + "\n"
+
+
+def _fmt(v) -> str:
+    return "n/a" if v is None else "[" + ", ".join(f"{x:.2f}" for x in v) + "]"
+
+
+if __name__ == "__main__":  # pragma: no cover - `scalf robustness` is the entry point
+    import sys
+
+    out = Path(sys.argv[1] if len(sys.argv) > 1 else "results/robustness")
+    print(json.dumps(run_campaign(out)["soak"], indent=1, default=str))

@@ -1,0 +1,101 @@
+"""Every exit path of a run: termination signals become a clean stop that keeps the partial log.
+
+Python turns Ctrl-C (SIGINT) into ``KeyboardInterrupt``, which the loop already catches (it
+stops, keeps the partial log, sets ``reason``); SIGTERM (``kill``, a job scheduler, a CI timeout)
+and SIGHUP (the terminal closed) would kill the process on the spot and lose everything.
+:class:`TerminationSignals` makes all three raise ``KeyboardInterrupt`` (:class:`Stopped`) and
+remembers which one came, so the caller can write ``log.npz`` and ``metrics.json`` with ``"completed": false`` and the
+reason, and exit with ``128 + signal number`` (130 for SIGINT, 143 for SIGTERM).
+:func:`signals_deferred` holds further signals off while those files are written (so a second
+Ctrl-C cannot cut the flush short); they take effect once it is done.
+
+A signal that was ignored when the process started (``nohup`` ignores SIGHUP, a shell's
+background job ignores SIGINT) stays ignored. Outside the main thread nothing is installed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator
+from typing import Any
+
+SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
+"""The signals handled."""
+
+_REASONS = {"SIGINT": "interrupted (SIGINT)", "SIGTERM": "terminated (SIGTERM)",
+            "SIGHUP": "hung up (SIGHUP)"}
+
+
+class Stopped(KeyboardInterrupt):
+    """The ``KeyboardInterrupt`` a handled signal raises; ``signum`` says which (str: the reason)."""
+
+    def __init__(self, signum: int, reason: str) -> None:
+        super().__init__(reason)
+        self.signum = signum
+
+
+class TerminationSignals:
+    """Context manager: SIGINT, SIGTERM and SIGHUP raise ``KeyboardInterrupt`` inside it.
+
+    Attributes:
+        received: the first signal that came (a ``signal.Signals``), or None.
+    """
+
+    def __init__(self) -> None:
+        self.received: signal.Signals | None = None
+        self._previous: dict[int, Any] = {}
+
+    @property
+    def reason(self) -> str | None:
+        """``interrupted (SIGINT)``, ``terminated (SIGTERM)``, ``hung up (SIGHUP)`` or None."""
+        return None if self.received is None else _REASONS[self.received.name]
+
+    @property
+    def exit_code(self) -> int:
+        """``128 + signal number`` (130 without a signal: a plain ``KeyboardInterrupt``)."""
+        return 128 + int(self.received if self.received is not None else signal.SIGINT)
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        if self.received is None:
+            self.received = signal.Signals(signum)
+        raise Stopped(signum, _REASONS[signal.Signals(signum).name])
+
+    def __enter__(self) -> TerminationSignals:
+        if threading.current_thread() is threading.main_thread():
+            for s in SIGNALS:
+                previous = signal.getsignal(s)
+                if previous is signal.SIG_IGN:
+                    continue
+                self._previous[s] = previous
+                signal.signal(s, self._handle)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for s, previous in self._previous.items():
+            signal.signal(s, previous)
+        self._previous.clear()
+
+
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Hold SIGINT, SIGTERM and SIGHUP off inside the block; one that came is re-raised after.
+
+    Outside the main thread the block runs unprotected.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+    previous = {s: signal.getsignal(s) for s in SIGNALS}
+    for s, handler in previous.items():
+        if handler is not signal.SIG_IGN:
+            signal.signal(s, lambda signum, frame: pending.append(signum))
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        if pending:
+            signal.raise_signal(pending[0])
