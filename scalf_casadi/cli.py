@@ -1,4 +1,4 @@
-"""Command line: ``scalf list | run | bench | codegen | plot | reproduce``.
+"""Command line: ``scalf list | run | bench | codegen | plot | reproduce | robustness | fmu | cosim``.
 
 ``scalf list``
     The shipped scenarios (``scenarios/*.toml``) with their descriptions.
@@ -509,6 +509,21 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_robustness(args: argparse.Namespace) -> int:
+    if args.pushes < 1 or args.workers < 1 or not args.soak > 0:
+        raise UsageError("--pushes and --workers must be at least 1 and --soak positive")
+    out = _prepare_out_dir(Path(args.out))
+    from scalf_casadi.report.robustness import run_campaign
+
+    r = run_campaign(out, soak_s=args.soak, n_pushes=args.pushes, seed=args.seed,
+                     workers=args.workers, progress=not args.quiet)
+    survived = sum(not c["fell"] for c in r["pushes"])
+    print(f"soak: fell {r['soak']['fell']}, faults {r['soak']['faults']}, max CoM error after "
+          f"60 s {r['soak']['com_error_max_cm_after_60s']} cm; pushes: {survived} of "
+          f"{len(r['pushes'])} survived; wrote {out / 'robustness.md'}")
+    return 0
+
+
 def _log_name(path: Path) -> str:
     """Scenario name of a saved log: from the config.toml beside it, else the folder name."""
     import tomllib
@@ -582,6 +597,18 @@ def _parser() -> argparse.ArgumentParser:
                    help="address of an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
     s.add_argument("--quiet", action="store_true", help="no progress bar or status lines")
     s.set_defaults(func=_cmd_reproduce)
+
+    s = sub.add_parser("robustness", help="10-minute soak and seeded pendulum pushes (issue 5)")
+    s.add_argument("--out", metavar="DIR", default="results/robustness",
+                   help="output folder (default results/robustness)")
+    s.add_argument("--soak", type=float, default=600.0, metavar="S",
+                   help="simulated soak time, s (default 600)")
+    s.add_argument("--pushes", type=int, default=100, metavar="N", help="push runs (default 100)")
+    s.add_argument("--seed", type=int, default=0, help="seed of the push cases (default 0)")
+    s.add_argument("--workers", type=int, default=2, metavar="N",
+                   help="worker processes (default 2)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=_cmd_robustness)
 
     from scalf_casadi.cli_fmu import add_commands as add_fmu_commands
     add_fmu_commands(sub, set_help)  # scalf fmu controller|plant, scalf cosim

@@ -1,0 +1,325 @@
+"""The generated C MPC step against other QP solvers, on the same recorded QPs (issue 4).
+
+Every solver gets the same condensed QPs (``MpcProblem.qp_function`` at the recorded
+``mpc_input``s) and answers with the whole force sequence U (6 l forces, N). Timed, one call per
+QP, with the garbage collector off:
+
+* ``generated C``: ``mpc_step`` of the controller's compiled library through ctypes, the call the
+  closed loop makes (QP construction and DAQP in C);
+* ``daqp (CasADi)``: ``MpcSolver.solve_all`` (the same call as ``solve``) on CasADi's virtual
+  machine, from Python: QP construction and DAQP;
+* ``qpoases (CasADi)``: the same with ``MpcProblem(solver='qpoases')``: the reference of the
+  error column;
+* ``proxsuite dense`` and ``osqp``: their own Python APIs on the numeric QP (built beforehand,
+  outside the timing: these rows time the solver alone), scaled to kN as ``mpc_step`` does.
+  proxsuite is set up anew per QP (``init`` + ``solve``, eps_abs 1e-9 kN, box constraints),
+  with its default Ruiz preconditioner and without it; OSQP is set up once and updated per QP
+  (``update`` + ``solve``), warm-started from the previous solution as OSQP does by default,
+  with its default tolerances and with tight ones (1e-9, polished).
+
+Figures are those of one run on this machine; nothing is stored.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gc
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from scalf_casadi.codegen.build import load_functions
+from scalf_casadi.control.controller import Controller
+from scalf_casadi.control.mpc import FORCE_SCALE, STATUS_OK, MpcProblem, MpcSolver
+from scalf_casadi.model.state import MPC_INPUT, MPC_PARAMS
+
+MEDIAN_REQUIREMENT_US = 150.0
+"""Issue 4: median of the generated C MPC step at horizon 10, us."""
+MEDIAN_GOAL_US = 50.0
+"""The project's goal for the generated C MPC step, us."""
+SPEEDUP_GOAL = 10.0
+"""The project's goal: generated C this many times faster than qpOASES through CasADi."""
+REFERENCE = "qpoases (CasADi)"
+"""The row whose solutions the error column compares against."""
+BIG = 1e20
+"""Stand-in for an infinite bound (proxsuite, OSQP)."""
+WARMUP = 5
+
+
+@dataclass(frozen=True)
+class SolverResult:
+    """Timings and answers of one solver over the recorded QPs.
+
+    Attributes:
+        name: row name.
+        how: what is timed.
+        times_us: (n,) wall time per QP, us.
+        solutions: (n, 6 l) force sequences, N (NaN where the solver failed).
+        failed: QPs the solver did not report solved.
+    """
+
+    name: str
+    how: str
+    times_us: np.ndarray
+    solutions: np.ndarray
+    failed: int
+
+    @property
+    def median_us(self) -> float:
+        return float(np.median(self.times_us))
+
+    @property
+    def p99_us(self) -> float:
+        return float(np.percentile(self.times_us, 99))
+
+
+def _timed(fn: Callable[[int], tuple[np.ndarray, bool]], n: int) -> tuple[np.ndarray, list, int]:
+    for i in range(min(WARMUP, n)):
+        fn(i)
+    times = np.empty(n)
+    sols: list[np.ndarray] = []
+    failed = 0
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        for i in range(n):
+            t0 = time.perf_counter_ns()
+            u, ok = fn(i)
+            times[i] = (time.perf_counter_ns() - t0) * 1e-3
+            sols.append(np.array(u, dtype=float).ravel() if ok else None)
+            failed += not ok
+    finally:
+        if enabled:
+            gc.enable()
+    return times, sols, failed
+
+
+def _result(name: str, how: str, fn, n: int, n_u: int) -> SolverResult:
+    times, sols, failed = _timed(fn, n)
+    arr = np.full((n, n_u), np.nan)
+    for i, u in enumerate(sols):
+        if u is not None:
+            arr[i] = u
+    return SolverResult(name, how, times, arr, failed)
+
+
+class _NumericQps:
+    """The recorded QPs in numbers, kN-scaled, in the forms proxsuite and OSQP take."""
+
+    def __init__(self, problem: MpcProblem, inputs: np.ndarray, params: np.ndarray) -> None:
+        qp = problem.qp_function()
+        mi = ca.SX.sym("mpc_input", MPC_INPUT.size)
+        mp = ca.SX.sym("mpc_params", MPC_PARAMS.size)
+        H, _, A, *_ = qp(mi, mp)
+        self.n, self.m = problem.n_u, problem.n_con
+        # OSQP's upper triangle of P and [A; I] with the structural sparsity of the expressions
+        # (never a pattern from a numeric sample, where some entries happen to be zero).
+        parts = ca.Function("osqp_parts", [mi, mp],
+                            [ca.triu(H), ca.vertcat(A, ca.SX.eye(self.n))])
+        self.p_sp, self.a_sp = parts.sparsity_out(0), parts.sparsity_out(1)
+        s = FORCE_SCALE
+        clip = lambda v: np.clip(v.full().ravel() / s, -BIG, BIG)  # noqa: E731
+        self.H, self.g, self.A, self.lba, self.uba, self.lbx, self.ubx = ([] for _ in range(7))
+        self.Px, self.Ax = [], []
+        for x in inputs:
+            h, g, a, lba, uba, lbx, ubx = qp(x, params)
+            self.H.append(h.full() * s * s)
+            self.g.append(g.full().ravel() * s)
+            self.A.append(a.full())
+            for dst, v in ((self.lba, lba), (self.uba, uba), (self.lbx, lbx), (self.ubx, ubx)):
+                dst.append(clip(v))
+            p_nz, a_nz = parts(x, params)
+            self.Px.append(np.array(p_nz.nonzeros()) * s * s)
+            self.Ax.append(np.array(a_nz.nonzeros()))
+
+
+def _csc(sp: ca.Sparsity, data: np.ndarray):
+    from scipy import sparse
+
+    return sparse.csc_matrix((data, np.array(sp.row()), np.array(sp.colind())),
+                             shape=(sp.size1(), sp.size2()))
+
+
+def bench_solvers(controller: Controller, inputs: np.ndarray, params: np.ndarray,
+                  solvers: Sequence[str] | None = None) -> list[SolverResult]:
+    """Time each solver on the recorded QPs.
+
+    Args:
+        controller: the built controller; its ``mpc_step`` is loaded from the compiled library
+            the closed loop uses (built into ``build/`` if needed).
+        inputs: (n, MPC_INPUT.size) recorded ``mpc_input``s.
+        params: (MPC_PARAMS.size,) ``mpc_params``.
+        solvers: rows to run (names of :data:`SOLVERS`), default all.
+
+    Returns:
+        One result per solver, in the order of :data:`SOLVERS`.
+    """
+    inputs = np.asarray(inputs, dtype=float).reshape(-1, MPC_INPUT.size)
+    params = np.asarray(params, dtype=float).ravel()
+    problem = controller.mpc.problem
+    n, n_u = len(inputs), problem.n_u
+    wanted = list(SOLVERS) if solvers is None else list(solvers)
+    unknown = sorted(set(wanted) - set(SOLVERS))
+    if unknown:
+        raise ValueError(f"unknown solvers {unknown}; choose from {list(SOLVERS)}")
+    results = []
+    numeric = (_NumericQps(problem, inputs, params)
+               if any(w in NUMERIC_SOLVERS for w in wanted) else None)
+    with _quiet_stdout():  # qpOASES' banner, OSQP's polishing notes (printed from C)
+        for name in SOLVERS:
+            if name in wanted:
+                how, fn = SOLVERS[name](controller, problem, inputs, params, numeric)
+                results.append(_result(name, how, fn, n, n_u))
+    return results
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Send the C-level standard output to /dev/null (Python's is flushed first)."""
+    sys.stdout.flush()
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # e.g. captured by pytest
+        yield
+        return
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), fd)
+            try:
+                yield
+            finally:
+                sys.stdout.flush()
+                os.dup2(saved, fd)
+    finally:
+        os.close(saved)
+
+
+def _generated_c(controller, problem, inputs, params, numeric):
+    mpc = load_functions("scalf_controller", controller.functions)["mpc_step"]
+
+    def fn(i):
+        _, u_all, status = mpc(inputs[i], params)
+        return u_all, status[0] == STATUS_OK
+    return "mpc_step in C via ctypes (QP build + DAQP)", fn
+
+
+def _casadi(solver: str):
+    def make(controller, problem, inputs, params, numeric):
+        built = MpcSolver.build(MpcProblem(problem.horizon, problem.dt, solver=solver))
+
+        def fn(i):
+            u_all, status = built.solve_all(inputs[i], params)
+            return u_all, status == STATUS_OK
+        return f"MpcSolver.solve_all, {solver} (QP build + solve)", fn
+    return make
+
+
+def _proxsuite(precondition: bool):
+    def make(controller, problem, inputs, params, numeric):
+        import proxsuite
+
+        q = numeric
+        qp = proxsuite.proxqp.dense.QP(q.n, 0, q.m, True)  # True: box constraints
+        qp.settings.eps_abs, qp.settings.eps_rel, qp.settings.verbose = 1e-9, 0.0, False
+        solved = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+
+        def fn(i):
+            qp.init(q.H[i], q.g[i], None, None, q.A[i], q.lba[i], q.uba[i], q.lbx[i], q.ubx[i],
+                    compute_preconditioner=precondition)
+            qp.solve()
+            return qp.results.x * FORCE_SCALE, qp.results.info.status == solved
+        what = "" if precondition else ", no preconditioner"
+        return f"init + solve, eps_abs 1e-9 kN{what} (solver only)", fn
+    return make
+
+
+def _osqp(tight: bool):
+    def make(controller, problem, inputs, params, numeric):
+        import osqp
+
+        q = numeric
+        settings = dict(verbose=False)
+        if tight:
+            settings.update(eps_abs=1e-9, eps_rel=1e-9, polishing=True, max_iter=100000)
+        solver = osqp.OSQP()
+        inf = lambda v: np.where(v >= BIG, np.inf, np.where(v <= -BIG, -np.inf, v))  # noqa: E731
+        lows = [inf(np.concatenate([q.lba[i], q.lbx[i]])) for i in range(len(q.g))]
+        highs = [inf(np.concatenate([q.uba[i], q.ubx[i]])) for i in range(len(q.g))]
+        solver.setup(_csc(q.p_sp, q.Px[0]), q.g[0], _csc(q.a_sp, q.Ax[0]), lows[0], highs[0],
+                     **settings)
+        solved = osqp.SolverStatus.OSQP_SOLVED if hasattr(osqp, "SolverStatus") else 1
+
+        def fn(i):
+            solver.update(q=q.g[i], l=lows[i], u=highs[i], Px=q.Px[i], Ax=q.Ax[i])
+            res = solver.solve(raise_error=False)
+            return res.x * FORCE_SCALE, res.info.status_val == solved
+        tol = "eps 1e-9, polished" if tight else "default eps 1e-3"
+        return f"update + solve, {tol}, warm start (solver only)", fn
+    return make
+
+
+SOLVERS: dict[str, Callable] = {
+    "generated C": _generated_c,
+    "daqp (CasADi)": _casadi("daqp"),
+    REFERENCE: _casadi("qpoases"),
+    "proxsuite dense": _proxsuite(True),
+    "proxsuite no-precond": _proxsuite(False),
+    "osqp": _osqp(False),
+    "osqp tight": _osqp(True),
+}
+"""Rows of the benchmark: name -> maker(controller, problem, inputs, params, numeric QPs)."""
+NUMERIC_SOLVERS = ("proxsuite dense", "proxsuite no-precond", "osqp", "osqp tight")
+"""Rows that take the numeric QP (built beforehand, outside the timing)."""
+
+
+def max_errors(results: list[SolverResult]) -> dict[str, float]:
+    """Largest |U - U_ref| over the QPs both solved, N, per solver (reference: qpOASES)."""
+    ref = next((r for r in results if r.name == REFERENCE), None)
+    if ref is None:
+        return {r.name: float("nan") for r in results}
+    out = {}
+    for r in results:
+        diff = np.abs(r.solutions - ref.solutions)
+        ok = ~np.isnan(diff).any(axis=1)
+        out[r.name] = float(diff[ok].max()) if ok.any() else float("nan")
+    return out
+
+
+def table_rows(results: list[SolverResult]) -> list[tuple[str, ...]]:
+    """Rows (solver, what is timed, median, p99, max error, failed, ratio) for printing."""
+    errs = max_errors(results)
+    base = next((r for r in results if r.name == "generated C"), None)
+    rows = []
+    for r in results:
+        ratio = "1.00" if r is base else (f"{r.median_us / base.median_us:.2f}"
+                                          if base is not None else "n/a")
+        rows.append((r.name, r.how, f"{r.median_us:.1f}", f"{r.p99_us:.1f}",
+                     "reference" if r.name == REFERENCE else f"{errs[r.name]:.2g}",
+                     str(r.failed), ratio))
+    return rows
+
+
+def verdict_lines(results: list[SolverResult]) -> list[str]:
+    """The issue's and the project's targets against the measured figures."""
+    by = {r.name: r for r in results}
+    c = by.get("generated C")
+    if c is None:
+        return []
+    ok = lambda b: "ok" if b else "MISSED"  # noqa: E731
+    lines = [f"generated C median {c.median_us:.1f} us: requirement <= {MEDIAN_REQUIREMENT_US:.0f}"
+             f" us {ok(c.median_us <= MEDIAN_REQUIREMENT_US)}, goal <= {MEDIAN_GOAL_US:.0f} us "
+             f"{ok(c.median_us <= MEDIAN_GOAL_US)}"]
+    if REFERENCE in by:
+        sp = by[REFERENCE].median_us / c.median_us
+        lines.append(f"generated C vs {REFERENCE}: {sp:.1f}x faster (median), goal "
+                     f"{SPEEDUP_GOAL:.0f}x {ok(sp >= SPEEDUP_GOAL)}")
+    if "daqp (CasADi)" in by:
+        lines.append(f"generated C vs daqp (CasADi) from Python: "
+                     f"{by['daqp (CasADi)'].median_us / c.median_us:.1f}x faster (median)")
+    return lines
