@@ -23,6 +23,8 @@ FALL_HEIGHT_M = 0.35
 """A trunk centre below this height counts as a fall, m."""
 FALL_TILT_RAD = np.deg2rad(45.0)
 """A roll or pitch beyond this counts as a fall, rad."""
+FLOOR_CHECK_TICKS = 10
+"""The trunk-floor contact test (a scan of MuJoCo's contacts) runs every 10 ticks."""
 CHECKPOINT_S = 2.0
 """``simulate(checkpoint=...)`` is called every this much simulated time, s."""
 
@@ -145,7 +147,8 @@ def simulate(cfg: ScenarioConfig, progress: bool = False,
             if bar is not None and k % 200 == 0:
                 bar.update(200 if k else 1)
             if (truth.height < FALL_HEIGHT_M or abs(truth.rpy[0]) > FALL_TILT_RAD
-                    or abs(truth.rpy[1]) > FALL_TILT_RAD or plant.trunk_touches_floor()):
+                    or abs(truth.rpy[1]) > FALL_TILT_RAD
+                    or (k % FLOOR_CHECK_TICKS == 0 and plant.trunk_touches_floor())):
                 log.meta.update(fell=True, fall_time_s=plant.time)
                 break
     except KeyboardInterrupt:
