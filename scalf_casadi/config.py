@@ -297,6 +297,9 @@ class ComEstimatorConfig:
                                           ge=-5000.0, le=5000.0)
     force_threshold: float = spec(200.0, "F_th of eq. 20: both stance feet above it, N",
                                   ge=0.0, le=5000.0)
+    stance_window: tuple[float, float] = spec(
+        (0.3, 0.9), "[start, end] of the stance phase (0 touchdown, 1 lift-off) in which eq. 19 "
+        "compares the forces; [0, 1] is the paper's (every sample)", length=2, ge=0.0, le=1.0)
 
 
 @dataclass(frozen=True)

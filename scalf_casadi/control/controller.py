@@ -81,6 +81,7 @@ CTRL_PARAMS = Layout("controller_params", [
     Field("window", 1, "ticks", "eq. 21 sliding window"),
     Field("dead_zone", 2, "N", "[eta, xi] of eq. 19"),
     Field("force_threshold", 1, "N", "F_th of eq. 20"),
+    Field("stance_window", 2, "1", "part of the stance phase where eq. 19 compares forces"),
     Field("pyl_samples", 1, "ticks", "n of eq. 24"),
     Field("cabin", 2, "m", "c_pyl, B"),
     Field("detect_mass", 1, "kg", "load/unload detection threshold"),
@@ -172,7 +173,8 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         adapt_com=float(cfg.adapt_com), identify_payload=float(cfg.identify_payload),
         k_py=cfg.com.k_py, k_dy=cfg.com.k_dy, k_px=cfg.com.k_px, k_dx=cfg.com.k_dx,
         window=cfg.com.window, dead_zone=cfg.com.dead_zone,
-        force_threshold=cfg.com.force_threshold, pyl_samples=cfg.payload_id.samples,
+        force_threshold=cfg.com.force_threshold, stance_window=cfg.com.stance_window,
+        pyl_samples=cfg.payload_id.samples,
         cabin=cfg.payload_id.cabin_position, detect_mass=cfg.payload_id.detect_mass,
         settle_time=cfg.payload_id.settle_time, stand_window=cfg.payload_id.stand_window,
         pyl_method=float(cfg.payload_id.method == "impulse"),
@@ -340,12 +342,16 @@ def _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd_v, t, touchdown, contac
     (fa, ha), (fb, hb) = TROT_PAIRS
     pair_b = gait.pair > 0.5
     adapt = P["adapt_com"] * gait.trotting
+    half = P["period"] / 2
+    phase = (half - gait.t_switch) / half          # 0 at touchdown, 1 at lift-off
     a_H = R_WH.T @ (R_WB @ S["acc"] + ca.vertcat(0, 0, -GRAVITY))
     c_y = update_c_y(M["r_com"][1], v_H[1] - cmd_v[1], a_H[1], dt, P["k_py"], P["k_dy"], adapt)
     cx = update_c_x(M["r_com"][0], ca.if_else(pair_b, fz[fb], fz[fa]),
                     ca.if_else(pair_b, fz[hb], fz[ha]), M["com_window"], M["com_index"],
                     M["com_n"], P["window"], dt, P["k_px"], P["k_dx"], P["dead_zone"][0],
-                    P["dead_zone"][1], P["force_threshold"], adapt)
+                    P["dead_zone"][1], P["force_threshold"], adapt,
+                    settled=ca.logic_and(phase >= P["stance_window"][0],
+                                         phase <= P["stance_window"][1]))
     c_xy = ca.vertcat(clamp_com(cx.c_xy), clamp_com(c_y))
 
     # m_r: mean total vertical force over the end of the four-foot stand.

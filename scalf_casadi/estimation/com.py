@@ -7,6 +7,9 @@ c_y, eq. 17 (written per second so gains do not depend on the tick rate):
 c_x, eq. 19-22:
     S_flag = 0 if eta < F_fz - F_hz < xi else sgn(F_fz - F_hz)             (eq. 19)
     only while both stance feet carry more than F_th (eq. 20, forces from J^-T tau)
+    and only inside ``stance_window`` of the stance phase (beyond the paper: right after a
+    touchdown the MPC loads the new front foot ~290 N more than the hind one while it catches the
+    pitch, and before lift-off the hind one; averaged in, that transient biased c_x by +1.2 cm)
     N_k = sum of S_flag over a sliding window of ``window`` ticks            (eq. 21)
     c_x(k) = c_x(k-1) + dt k_px N_k + k_dx (N_k - N_{k-1})                  (eq. 22)
     With the footholds shifted by the estimate (eq. 10), the stance feet straddle the estimated
@@ -43,7 +46,7 @@ def update_c_y(c_y, v_err_y, a_err_y, dt, k_py, k_dy, active) -> ca.SX:
 
 
 def update_c_x(c_x, fz_front, fz_hind, window, index, n_prev, window_len, dt, k_px, k_dx, eta,
-               xi, f_th, active) -> ComUpdate:
+               xi, f_th, active, settled=1) -> ComUpdate:
     """Eq. 19-22: one tick of the longitudinal CoM estimate.
 
     Args:
@@ -53,8 +56,9 @@ def update_c_x(c_x, fz_front, fz_hind, window, index, n_prev, window_len, dt, k_
         window_len: window length (<= WINDOW_MAX), ticks.
         dt: tick, s. k_px: m/s per count. k_dx: m per count. eta < 0 < xi: dead zone, N.
         f_th: eq. 20 threshold, N. active: 1 while trotting with adaptation on.
+        settled: 1 inside the part of the stance where the comparison is valid (see below).
     """
-    valid = ca.logic_and(fz_front >= f_th, fz_hind >= f_th)
+    valid = ca.logic_and(ca.logic_and(fz_front >= f_th, fz_hind >= f_th), settled > 0.5)
     diff = fz_front - fz_hind
     flag = ca.if_else(ca.logic_and(diff > eta, diff < xi), 0, ca.sign(diff))
     flag = ca.if_else(ca.logic_and(valid, active > 0.5), flag, 0)

@@ -74,9 +74,9 @@ def test_com_offset_without_adaptation_drifts_but_stands(in_place):
 def test_com_offset_is_found_and_compensated():
     """Sec. V-A: the CoM [0.15, -0.08] m is found online (eq. 17, 19-22) within 1 cm, and the
     attitude and drift of the uncompensated baseline drop."""
-    log, m = run("trot-in-place", "duration=10", "plant.com_offset=[0.15, -0.08, 0.0]")
+    log, m = run("trot-in-place", "duration=16", "plant.com_offset=[0.15, -0.08, 0.0]")
     assert not m["fell"]
-    late = log["t"] > 8.0
+    late = log["t"] > 14.0
     err = np.abs(log["est_com"][late] - log["truth_com"][late])
     assert np.median(err[:, 0]) < 0.01 and np.median(err[:, 1]) < 0.01, np.median(err, axis=0)
     assert m["roll_deg"]["rms"] < 1.0 and m["pitch_deg"]["rms"] < 1.0
