@@ -298,7 +298,7 @@ class ComEstimatorConfig:
     force_threshold: float = spec(200.0, "F_th of eq. 20: both stance feet above it, N",
                                   ge=0.0, le=5000.0)
     stance_window: tuple[float, float] = spec(
-        (0.3, 0.9), "[start, end] of the stance phase (0 touchdown, 1 lift-off) in which eq. 19 "
+        (0.3, 0.7), "[start, end] of the stance phase (0 touchdown, 1 lift-off) in which eq. 19 "
         "compares the forces; [0, 1] is the paper's (every sample)", length=2, ge=0.0, le=1.0)
 
 

@@ -9,7 +9,8 @@ c_x, eq. 19-22:
     only while both stance feet carry more than F_th (eq. 20, forces from J^-T tau)
     and only inside ``stance_window`` of the stance phase (beyond the paper: right after a
     touchdown the MPC loads the new front foot ~290 N more than the hind one while it catches the
-    pitch, and before lift-off the hind one; averaged in, that transient biased c_x by +1.2 cm)
+    pitch, and before lift-off the hind one; averaged in, that transient biased c_x by +1.2 cm;
+    the default window 0.3-0.7 is symmetric about mid-stance so that walking does not bias it)
     N_k = sum of S_flag over a sliding window of ``window`` ticks            (eq. 21)
     c_x(k) = c_x(k-1) + dt k_px N_k + k_dx (N_k - N_{k-1})                  (eq. 22)
     With the footholds shifted by the estimate (eq. 10), the stance feet straddle the estimated
