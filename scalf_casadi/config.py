@@ -300,6 +300,8 @@ class ComEstimatorConfig:
     stance_window: tuple[float, float] = spec(
         (0.3, 0.7), "[start, end] of the stance phase (0 touchdown, 1 lift-off) in which eq. 19 "
         "compares the forces; [0, 1] is the paper's (every sample)", length=2, ge=0.0, le=1.0)
+    steady_time: float = spec(1.0, "eq. 19 compares forces only this long after the command "
+                              "last changed, s (0: the paper's, always)", ge=0.0, le=60.0)
 
 
 @dataclass(frozen=True)

@@ -82,6 +82,7 @@ CTRL_PARAMS = Layout("controller_params", [
     Field("dead_zone", 2, "N", "[eta, xi] of eq. 19"),
     Field("force_threshold", 1, "N", "F_th of eq. 20"),
     Field("stance_window", 2, "1", "part of the stance phase where eq. 19 compares forces"),
+    Field("steady_time", 1, "s", "eq. 19 compares forces only this long after a command change"),
     Field("pyl_samples", 1, "ticks", "n of eq. 24"),
     Field("cabin", 2, "m", "c_pyl, B"),
     Field("detect_mass", 1, "kg", "load/unload detection threshold"),
@@ -127,6 +128,8 @@ MEMORY = Layout("controller_memory", [
     Field("imp_sum", 1, "N s", "vertical impulse over the collection window (impulse mode)"),
     Field("vz_col_start", 1, "m/s", "vertical velocity when the collection started"),
     Field("m_ref", 1, "kg", "trotting average of the half-cycle masses (0: use m_r)"),
+    Field("cmd_prev", 3, "m/s, rad/s", "command of the previous tick"),
+    Field("cmd_steady", 1, "s", "time since the command last changed"),
     Field("last_sensors", SENSORS.size, "", "last finite value of every sensor scalar"),
     Field("faults", len(FAULT_KINDS), "ticks", "fault counters, see FAULT_KINDS"),
     Field("safe_stop", 1, "", "1 once the attitude passed safe_tilt: damped stop, latched"),
@@ -174,6 +177,7 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         k_py=cfg.com.k_py, k_dy=cfg.com.k_dy, k_px=cfg.com.k_px, k_dx=cfg.com.k_dx,
         window=cfg.com.window, dead_zone=cfg.com.dead_zone,
         force_threshold=cfg.com.force_threshold, stance_window=cfg.com.stance_window,
+        steady_time=cfg.com.steady_time,
         pyl_samples=cfg.payload_id.samples,
         cabin=cfg.payload_id.cabin_position, detect_mass=cfg.payload_id.detect_mass,
         settle_time=cfg.payload_id.settle_time, stand_window=cfg.payload_id.stand_window,
@@ -327,7 +331,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
 _ESTIMATOR_MEMORY = ("r_com", "m_pyl", "com_window", "com_index", "com_n", "m_r", "m_r_sum",
                      "m_r_count", "fz_sum", "fz_count", "force_mass", "force_ref", "detections",
                      "pyl_state", "pyl_sign", "pyl_timer", "c_old", "s_ab", "s_aa", "s_n",
-                     "detected_at", "vz_start", "c_hist", "imp_sum", "vz_col_start", "m_ref")
+                     "detected_at", "vz_start", "c_hist", "imp_sum", "vz_col_start", "m_ref", "cmd_prev", "cmd_steady")
 
 
 def _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd_v, t, touchdown, contact_forces):
@@ -344,14 +348,19 @@ def _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd_v, t, touchdown, contac
     adapt = P["adapt_com"] * gait.trotting
     half = P["period"] / 2
     phase = (half - gait.t_switch) / half          # 0 at touchdown, 1 at lift-off
+    # While the command changes the MPC accelerates the trunk: its front/hind split then says
+    # nothing about the CoM, so eq. 19 waits steady_time after the last change.
+    changed = ca.mmax(ca.fabs(cmd_v - M["cmd_prev"])) > 1e-9
+    steady = ca.if_else(changed, 0, M["cmd_steady"] + dt)
     a_H = R_WH.T @ (R_WB @ S["acc"] + ca.vertcat(0, 0, -GRAVITY))
     c_y = update_c_y(M["r_com"][1], v_H[1] - cmd_v[1], a_H[1], dt, P["k_py"], P["k_dy"], adapt)
     cx = update_c_x(M["r_com"][0], ca.if_else(pair_b, fz[fb], fz[fa]),
                     ca.if_else(pair_b, fz[hb], fz[ha]), M["com_window"], M["com_index"],
                     M["com_n"], P["window"], dt, P["k_px"], P["k_dx"], P["dead_zone"][0],
                     P["dead_zone"][1], P["force_threshold"], adapt,
-                    settled=ca.logic_and(phase >= P["stance_window"][0],
-                                         phase <= P["stance_window"][1]))
+                    settled=ca.logic_and(ca.logic_and(phase >= P["stance_window"][0],
+                                                      phase <= P["stance_window"][1]),
+                                         steady >= P["steady_time"]))
     c_xy = ca.vertcat(clamp_com(cx.c_xy), clamp_com(c_y))
 
     # m_r: mean total vertical force over the end of the four-foot stand.
@@ -419,6 +428,7 @@ def _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd_v, t, touchdown, contac
         c_hist=ca.if_else(touchdown, ca.vertcat(c_xy, M["c_hist"][0:4]), M["c_hist"]),
         detected_at=ca.if_else(detect, t, M["detected_at"]), contact_fz=fz, s_flag=cx.s_flag,
         vz_start=ca.if_else(touchdown, v_z, M["vz_start"]), imp_sum=imp, vz_col_start=vz0,
+        cmd_prev=cmd_v, cmd_steady=steady,
         m_ref=ca.if_else(finish, m_ref + m_new, m_ref_next))
 
 
