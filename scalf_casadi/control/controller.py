@@ -189,7 +189,7 @@ def initial_memory(cfg: ControllerConfig) -> np.ndarray:
     """Memory at power-on: standing at the nominal height, at rest."""
     return MEMORY.pack(dict(p=[0.0, 0.0, cfg.height], pair=-1.0,
                             ticks_since_mpc=float(cfg.mpc.decimation), m_r=cfg.trunk_mass,
-                            detected_at=-1.0,
+                            detected_at=-1.0, cmd_steady=cfg.com.steady_time,
                             last_sensors=SENSORS.pack(dict(quat=[1.0, 0.0, 0.0, 0.0]),
                                                       default=0.0)), default=0.0)
 
