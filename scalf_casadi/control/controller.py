@@ -270,12 +270,12 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     r_W = ca.vertcat(*[(R_WB @ est.p_BF[i, :].T).T for i in range(N_LEGS)])
     r_com_W = R_WB @ r_com_B
 
-    # Four-foot stand: static distribution of a PD wrench (before the trot).
+    # Static distribution of a PD wrench over the scheduled stance feet: the four-foot stand
+    # before the trot (all four stand then) and the fallback of a failed QP while trotting.
     mass = ce["m_r"] + ce["m_pyl"]
     wrench = stand_wrench(est.rpy, est.w_W, est.p_W, est.v_W, P["height"], mass, P["stand_kp"],
                           P["stand_kd"], P["stand_kp_rot"], P["stand_kd_rot"])
-    stand_forces = distribute_wrench(r_W - ca.repmat(r_com_W.T, N_LEGS, 1), ca.DM.ones(N_LEGS),
-                                     wrench)
+    static_forces = distribute_wrench(r_W - ca.repmat(r_com_W.T, N_LEGS, 1), gait.stance, wrench)
 
     # MPC input: current pair and the landing points of the next pair (eq. 10), W axes.
     pair_now = ca.if_else(gait.trotting, gait.pair, 0)
@@ -303,9 +303,8 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     due = ca.logic_and(gait.trotting, ca.logic_or(touchdown,
                                                   M["ticks_since_mpc"] + 1 >= P["decimation"]))
 
-    forces_held = ca.if_else(gait.trotting, _mask_forces(M["forces"], gait.stance), stand_forces)
-    # Fallback of a failed QP: the static distribution of the stand wrench on the stance feet.
-    fallback = distribute_wrench(r_W - ca.repmat(r_com_W.T, N_LEGS, 1), gait.stance, wrench)
+    forces_held = ca.if_else(gait.trotting, _mask_forces(M["forces"], gait.stance),
+                             static_forces)
     faults = M["faults"] + ca.vertcat(bad_frame, 0, 0, ca.logic_and(tilted, M["safe_stop"] < 0.5))
     # Safe stop (latched): no stance forces, every joint damped.
     tau_free = ca.if_else(safe_stop, -P["safe_damping"] * S["dq"], tau_free)
@@ -316,7 +315,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
         ticks_since_mpc=M["ticks_since_mpc"] + 1, last_sensors=sens_ok, faults=faults,
         safe_stop=safe_stop, **{k: ce[k] for k in _ESTIMATOR_MEMORY}))
     aux = AUX.pack_sx(dict(tau_free=tau_free, force_map=force_map, stance=stance_out,
-                           fallback=fallback))
+                           fallback=static_forces))
     estimate = ESTIMATE.pack_sx(dict(
         rpy=est.rpy, v_H=v_H, height=height, stance=gait.stance, r_com=r_com_B,
         m_pyl=ce["m_pyl"], m_r=ce["m_r"], contact_fz=ce["contact_fz"], s_flag=ce["s_flag"],
