@@ -6,6 +6,7 @@ vector (never the simulator's state); the FMU's variable table is generated from
 
 from __future__ import annotations
 
+from scalf_casadi.conventions import N_JOINTS, N_LEGS
 from scalf_casadi.layout import Field, Layout
 
 SENSORS = Layout("sensors", [
@@ -22,3 +23,27 @@ COMMAND = Layout("command", [
     Field("velocity", 3, "m/s, rad/s", "[vx, vy] in the heading frame H and the yaw rate"),
 ])
 """The operator's command."""
+
+TRUTH = Layout("truth", [
+    Field("p_W", 3, "m", "trunk-centre position, W"),
+    Field("rpy", 3, "rad", "roll, pitch, yaw of B in W"),
+    Field("v_H", 3, "m/s", "trunk-centre velocity in the heading frame H"),
+    Field("yaw_rate", 1, "rad/s", "yaw rate"),
+    Field("height", 1, "m", "trunk-centre height above the floor"),
+    Field("fz", N_LEGS, "N", "vertical contact force on each foot"),
+    Field("trunk_contact", 1, "1", "1 while the trunk box touches the floor (a fall)"),
+])
+"""Ground truth of the plant (the Python plant and the plant FMU), for metrics and the fall
+test only, never for the controller."""
+
+TRUTH_EXTRA = Layout("truth_extra", [
+    Field("com", 2, "m", "true CoM [c_x, c_y] of trunk + payload + moved load (the prototype: "
+          "the whole robot), relative to the trunk centre, B"),
+    Field("m_pyl", 1, "kg", "payload on the robot"),
+    Field("tau_actuator", N_JOINTS, "N m", "true actuator torque in the tick's last plant step"),
+    Field("tau_measured", N_JOINTS, "N m", "joint torques the controller read (the torque sensors)"),
+    Field("gyro_bias", 3, "rad/s", "true gyro bias, B axes"),
+    Field("accel_bias", 3, "m/s^2", "true accelerometer bias, B axes"),
+])
+"""Ground truth only the Python plant knows (the plant FMU: the configured CoM, no payload, NaN
+for the rest); the last four blocks are filled only on a realistic plant."""

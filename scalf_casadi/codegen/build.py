@@ -150,24 +150,46 @@ class CompiledFunction:
         self._ptrs = (ctypes.addressof(self._arg), ctypes.addressof(self._res),
                       self._iw.ctypes.data, self._w.ctypes.data, self._mem)
 
-    def __call__(self, *args) -> list[np.ndarray]:
-        for buf, a in zip(self._inputs, args):
-            np.copyto(buf, a, casting="unsafe") if np.ndim(a) else buf.fill(a)
+    @property
+    def inputs(self) -> list[np.ndarray]:
+        """The input buffers (write into them, then :meth:`call`)."""
+        return self._inputs
+
+    @property
+    def outputs(self) -> list[np.ndarray]:
+        """The output buffers (overwritten by every call)."""
+        return self._outputs
+
+    def bind_input(self, i: int, array: np.ndarray) -> None:
+        """Read input ``i`` from ``array`` (float64, contiguous, its size) from now on, e.g.
+        another function's output buffer: chained calls without a copy."""
+        self._inputs[i] = self._checked(array, self._inputs[i].size, f"input {i}")
+        self._arg[i] = array.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+    def bind_output(self, i: int, array: np.ndarray) -> None:
+        """Write output ``i`` into ``array`` (float64, contiguous, its size) from now on. It must
+        not be one of this function's own inputs."""
+        self._outputs[i] = self._checked(array, self._outputs[i].size, f"output {i}")
+        self._res[i] = array.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+    def _checked(self, array: np.ndarray, size: int, what: str) -> np.ndarray:
+        if (array.dtype != np.float64 or not array.flags.c_contiguous or array.size != size):
+            raise ValueError(f"{self.name}: {what} needs a contiguous float64 array of {size}")
+        return array
+
+    def call(self) -> list[np.ndarray]:
+        """Run on the current input buffers; returns the output buffers."""
         if self._fn(*self._ptrs) != 0:
             raise RuntimeError(f"{self.name} returned an error")
         return self._outputs
 
-
-class VmFunction:
-    """The same call interface on CasADi's virtual machine (no compiler needed)."""
-
-    def __init__(self, f: ca.Function) -> None:
-        self.name = f.name()
-        self._f = f
-
     def __call__(self, *args) -> list[np.ndarray]:
-        out = self._f.call([ca.DM(np.ravel(a)) for a in args])
-        return [o.full().ravel() for o in out]
+        for buf, a in zip(self._inputs, args):
+            if buf is not a:
+                np.copyto(buf, a, casting="unsafe") if np.ndim(a) else buf.fill(a)
+        if self._fn(*self._ptrs) != 0:
+            raise RuntimeError(f"{self.name} returned an error")
+        return self._outputs
 
 
 def load_functions(name: str, functions: list[ca.Function],

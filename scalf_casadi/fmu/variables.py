@@ -31,6 +31,7 @@ import numpy as np
 
 from scalf_casadi.conventions import JOINT_NAMES, LEGS, N_JOINTS, N_LEGS
 from scalf_casadi.layout import Field, Layout
+from scalf_casadi.signals import TRUTH  # noqa: F401 - the plant FMU's truth outputs
 
 CAUSALITIES = ("independent", "parameter", "input", "output")
 
@@ -52,16 +53,6 @@ PLANT_PARAMS = Layout("plant_params", [
 ])
 """Parameters of the plant FMU (values of ``config.PlantConfig``)."""
 
-TRUTH = Layout("truth", [
-    Field("p_W", 3, "m", "trunk-centre position, W"),
-    Field("rpy", 3, "rad", "roll, pitch, yaw of B in W"),
-    Field("v_H", 3, "m/s", "trunk-centre velocity in the heading frame H"),
-    Field("yaw_rate", 1, "rad/s", "yaw rate"),
-    Field("height", 1, "m", "trunk-centre height above the floor"),
-    Field("fz", N_LEGS, "N", "vertical contact force on each foot"),
-    Field("trunk_contact", 1, "1", "1 while the trunk box touches the floor (a fall)"),
-])
-"""Ground truth of the plant FMU, for metrics (not for the controller)."""
 
 #: Labels of the scalars of a field, used in the descriptions (matched by name and size).
 LABELS: dict[str, tuple[str, ...]] = {

@@ -29,7 +29,12 @@ from scalf_casadi.plant.noise import SensorNoise
 from scalf_casadi.plant.payload import Payload
 from scalf_casadi.plant.pendulum import Pendulum
 from scalf_casadi.plant.sensing import SensorErrors, has_errors
-from scalf_casadi.signals import SENSORS
+from scalf_casadi.signals import SENSORS, TRUTH_EXTRA
+
+_EXTRA_COM, _EXTRA_M_PYL = TRUTH_EXTRA.slice("com"), TRUTH_EXTRA.slice("m_pyl")
+_EXTRA_TAU_ACT, _EXTRA_TAU_MEAS = TRUTH_EXTRA.slice("tau_actuator"), TRUTH_EXTRA.slice("tau_measured")
+_EXTRA_GYRO, _EXTRA_ACC = TRUTH_EXTRA.slice("gyro_bias"), TRUTH_EXTRA.slice("accel_bias")
+_SENSOR_TAU = SENSORS.slice("tau")
 
 _SENSOR_BLOCKS = {
     "quat": ["imu_quat"],
@@ -126,6 +131,13 @@ class Scalf3Plant:
         self.reset()
         self.legs_in_com_truth = False
         """Whether :meth:`true_com_B` counts the legs (the prototype; see from_scenario)."""
+        self._com_cache: np.ndarray | None = None
+
+    @property
+    def _com_constant(self) -> bool:
+        """Whether nothing moves :meth:`true_com_B` (no payload, no moving load, legs not
+        counted): then it is computed once per run."""
+        return not self.legs_in_com_truth and self.payload is None and self.moving_load is None
 
     @classmethod
     def from_scenario(cls, cfg: ScenarioConfig) -> Scalf3Plant:
@@ -152,6 +164,7 @@ class Scalf3Plant:
         if self.sensor_errors is not None:
             self.sensor_errors.reset()
         self._noise_sample = None
+        self._com_cache = None
         mujoco.mj_forward(self.model, self.data)
 
     def sensors(self) -> np.ndarray:
@@ -189,6 +202,11 @@ class Scalf3Plant:
         if self.sensor_errors is not None:
             self.sensor_errors.advance()
         self._noise_sample = None
+
+    def advance(self, tau: np.ndarray, substeps: int) -> None:
+        """:meth:`step` ``substeps`` times with the same torques (one controller tick)."""
+        for _ in range(substeps):
+            self.step(tau)
 
     @property
     def realistic(self) -> bool:
@@ -252,21 +270,34 @@ class Scalf3Plant:
 
     def foot_forces_z(self) -> np.ndarray:
         """Vertical contact force on each foot (4,), N (world z; flat floor)."""
+        fz = [0.0] * len(LEGS)
+        self._scan_contacts(fz)
+        return np.array(fz)
+
+    def _scan_contacts(self, fz: list) -> bool:
+        """Add each foot's vertical contact force to ``fz`` (4 floats, N); return whether the
+        trunk box touches the floor. One pass over MuJoCo's contacts."""
         d = self.data
-        fz = np.zeros(len(LEGS))
         n = d.ncon
         if n == 0:
-            return fz
-        geoms = d.contact.geom[:n]
-        frames = d.contact.frame[:n]
+            return False
+        contact = d.contact
+        geoms = contact.geom[:n].tolist()
+        frames = None
+        trunk, floor, legs = self.trunk_geom, self.floor_geom, self._leg_of_geom
+        touches = False
         for i in range(n):
             g1, g2 = geoms[i]
-            leg = self._leg_of_geom.get(g1, self._leg_of_geom.get(g2))
+            leg = legs.get(g1, legs.get(g2))
             if leg is not None:
+                if frames is None:
+                    frames = contact.frame[:n, 2].tolist()
                 mujoco.mj_contactForce(self.model, d, i, self._wrench)
                 # normal force along the contact frame's first axis, projected on world z
-                fz[leg] += abs(self._wrench[0] * frames[i, 2])
-        return fz
+                fz[leg] += abs(float(self._wrench[0]) * frames[i])
+            elif (g1 == trunk and g2 == floor) or (g2 == trunk and g1 == floor):
+                touches = True
+        return touches
 
     def trunk_touches_floor(self) -> bool:
         """Whether the trunk box touches the floor (a fall; pendulum hits do not count)."""
@@ -277,18 +308,49 @@ class Scalf3Plant:
         return bool(np.any(((g[:, 0] == self.trunk_geom) & (g[:, 1] == self.floor_geom))
                            | ((g[:, 1] == self.trunk_geom) & (g[:, 0] == self.floor_geom))))
 
-    def truth(self) -> Truth:
-        """Ground truth now (not for the controller)."""
+    def truth_values(self) -> list[float]:
+        """Ground truth now as floats in the order of ``signals.TRUTH`` (p_W, rpy, v_H,
+        yaw_rate, height, fz, trunk_contact); not for the controller."""
         d = self.data
-        w, x, y, z = d.qpos[3:7]
+        px, py, pz, w, x, y, z = d.qpos[0:7].tolist()
         roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
         pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
         yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
         c, s = math.cos(yaw), math.sin(yaw)
-        vx, vy, vz = d.qvel[0:3]
+        vx, vy, vz, wx, wy, wz = d.qvel[0:6].tolist()
         # qvel[3:6] is the angular velocity in the body frame; yaw rate is its world z component.
-        R = d.xmat[self.trunk_id]
-        yaw_rate = float(R[6] * d.qvel[3] + R[7] * d.qvel[4] + R[8] * d.qvel[5])
-        return Truth(rpy=np.array([roll, pitch, yaw]), p_W=d.qpos[0:3].copy(),
-                     v_H=np.array([c * vx + s * vy, -s * vx + c * vy, vz]),
-                     yaw_rate=yaw_rate, height=float(d.qpos[2]), fz=self.foot_forces_z())
+        R6, R7, R8 = d.xmat[self.trunk_id, 6:9].tolist()
+        fz = [0.0] * len(LEGS)
+        touches = self._scan_contacts(fz)
+        return [px, py, pz, roll, pitch, yaw, c * vx + s * vy, -s * vx + c * vy, vz,
+                R6 * wx + R7 * wy + R8 * wz, pz, *fz, 1.0 if touches else 0.0]
+
+    def truth_into(self, out: np.ndarray) -> None:
+        """Write :meth:`truth_values` into ``out`` (``signals.TRUTH.size``,)."""
+        out[:] = self.truth_values()
+
+    def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> None:
+        """Write the ``signals.TRUTH_EXTRA`` blocks into ``out``: the true CoM [c_x, c_y] (B, m)
+        and payload (kg) always; on a realistic plant also the actuator torques, the torques
+        the controller read (``sensors``' tau block) and the IMU biases (else left alone)."""
+        if self._com_cache is None:
+            com = self.true_com_B()
+            if self._com_constant:
+                self._com_cache = com
+        else:
+            com = self._com_cache
+        out[_EXTRA_COM] = com[:2]
+        out[_EXTRA_M_PYL] = self.true_payload_mass()
+        if self.realistic:
+            out[_EXTRA_TAU_ACT] = self.data.actuator_force[self.actuator_ids]
+            if sensors is not None:
+                out[_EXTRA_TAU_MEAS] = sensors[_SENSOR_TAU]
+            g, a = self.imu_bias()
+            out[_EXTRA_GYRO] = g
+            out[_EXTRA_ACC] = a
+
+    def truth(self) -> Truth:
+        """Ground truth now (not for the controller)."""
+        v = self.truth_values()
+        return Truth(rpy=np.array(v[3:6]), p_W=np.array(v[0:3]), v_H=np.array(v[6:9]),
+                     yaw_rate=v[9], height=v[10], fz=np.array(v[11:15]))

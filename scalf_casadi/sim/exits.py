@@ -1,4 +1,10 @@
-"""Every exit path of a run: termination signals become a clean stop that keeps the partial log.
+"""Every exit path of a run: a fall ends it; termination signals become a clean stop that keeps
+the partial log.
+
+A run falls (:func:`has_fallen`, the one fall test of every loop backend: ``scalf run``, the
+MPC recorder, ``scalf cosim``) when, after a tick, the trunk centre is below
+:data:`FALL_HEIGHT_M`, its roll or pitch beyond :data:`FALL_TILT_RAD`, or the trunk box touches
+the floor; it reads the plant's ground truth (layout ``signals.TRUTH``), never the controller's.
 
 Python turns Ctrl-C (SIGINT) into ``KeyboardInterrupt``, which the loop already catches (it
 stops, keeps the partial log, sets ``reason``); SIGTERM (``kill``, a job scheduler, a CI timeout)
@@ -20,6 +26,26 @@ import signal
 import threading
 from collections.abc import Iterator
 from typing import Any
+
+import numpy as np
+
+from scalf_casadi.signals import TRUTH
+
+FALL_HEIGHT_M = 0.35
+"""A trunk centre below this height counts as a fall, m."""
+FALL_TILT_RAD = float(np.deg2rad(45.0))
+"""A roll or pitch beyond this counts as a fall, rad."""
+
+_HEIGHT, _ROLL = TRUTH.index("height"), TRUTH.slice("rpy").start
+_CONTACT = TRUTH.index("trunk_contact")
+
+
+def has_fallen(truth: np.ndarray) -> bool:
+    """Whether the robot has fallen, from the ground truth ``truth`` (TRUTH.size,): trunk centre
+    below FALL_HEIGHT_M, |roll| or |pitch| beyond FALL_TILT_RAD, or the trunk on the floor."""
+    h, roll, pitch, contact = (truth[_HEIGHT], truth[_ROLL], truth[_ROLL + 1], truth[_CONTACT])
+    return bool(h < FALL_HEIGHT_M or abs(roll) > FALL_TILT_RAD or abs(pitch) > FALL_TILT_RAD
+                or contact > 0.5)
 
 SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
 """The signals handled."""

@@ -77,38 +77,34 @@ from pathlib import Path
 
 import numpy as np
 
-CHANNELS: dict[str, tuple[int, ...]] = {
-    "t": (), "truth_rpy": (3,), "truth_p_W": (3,), "truth_v_H": (3,), "truth_yaw_rate": (),
-    "truth_height": (), "truth_fz": (4,), "est_rpy": (3,), "est_v_H": (3,), "est_height": (),
-    "command": (3,), "stance": (4,), "force_cmd_W": (4, 3), "tau": (12,), "est_com": (2,),
-    "truth_com": (2,), "est_m_r": (), "est_m_pyl": (), "truth_m_pyl": (), "est_fz": (4,),
-    "s_flag": (), "force_mass": (), "pyl_detected_at": (), "faults": (4,),
-    "safe_stop": (), "tick_us": (),
-    "plant_us": (),
-    # realistic sensing and actuation (plant/actuators.py, plant/sensing.py)
-    "tau_actuator": (12,), "tau_measured": (12,), "imu_gyro_bias": (3,), "imu_accel_bias": (3,),
-    # wrench estimator (issue 9, estimation/wrench.py)
-    "wrench_m": (), "wrench_sigma_m": (), "wrench_com": (2,), "wrench_sigma_com": (2,),
-    "wrench_p_pyl": (2,), "wrench_event": (), "wrench_event_time": (),
-}
-"""Per-tick channels and the shape of one row."""
+from scalf_casadi.sim.channels import CHANNELS, COLUMNS, ROW  # derived from the layouts
+
 
 SOLVE_CHANNELS = ("mpc_t", "mpc_solve_us")
 
 
 @dataclass
 class RunLog:
-    """Preallocated per-tick channels; ``n`` rows are valid."""
+    """Preallocated per-tick channels; ``n`` rows are valid.
+
+    A new log holds one (capacity, ``ROW.size``) array, :attr:`table` (layout
+    :data:`~scalf_casadi.sim.channels.ROW`), and every channel of :attr:`data` is a view of its
+    columns, so the loop writes a tick as a few contiguous block copies into one row. A loaded
+    log has no table (``None``), only its channels.
+    """
 
     capacity: int
     data: dict[str, np.ndarray] = field(default_factory=dict)
     solves: dict[str, list] = field(default_factory=lambda: {k: [] for k in SOLVE_CHANNELS})
     meta: dict = field(default_factory=dict)
     n: int = 0
+    table: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if not self.data:
-            self.data = {k: np.full((self.capacity, *s), np.nan) for k, s in CHANNELS.items()}
+            self.table = np.full((self.capacity, ROW.size), np.nan)
+            self.data = {k: self.table[:, a:b].reshape(self.capacity, *CHANNELS[k]) if
+                         CHANNELS[k] else self.table[:, a] for k, (a, b) in COLUMNS.items()}
 
     def row(self) -> int:
         """Index of the next row to fill (advance with :meth:`commit`)."""
