@@ -49,11 +49,15 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 import zipfile
 from pathlib import Path
 from typing import Any, NoReturn
 
+from scalf_casadi.cli_common import RunFailure, UsageError
+from scalf_casadi.cli_common import one_line as _one_line  # the shared helpers, old names
+from scalf_casadi.cli_common import prepare_out_dir as _prepare_out_dir
+from scalf_casadi.cli_common import summary as _summary
+from scalf_casadi.cli_common import write_results as _write_results
 from scalf_casadi.config import ConfigError, load_scenario, scenario_names, to_toml
 from scalf_casadi.report.experiments import COLUMNS, SEEDS
 
@@ -67,18 +71,6 @@ BENCH_SCENARIO = "trot-in-place"
 BENCH_DURATION_S = 10.0
 
 
-class UsageError(Exception):
-    """Bad input that is not a configuration value (exit code 2)."""
-
-
-class RunFailure(Exception):
-    """The run could not be carried out (one line on stderr, exit ``code``)."""
-
-    def __init__(self, message: str, code: int = 1) -> None:
-        super().__init__(message)
-        self.code = code
-
-
 class _Parser(argparse.ArgumentParser):
     """An argparse parser whose errors are one line (raised, reported by :func:`main`)."""
 
@@ -86,27 +78,8 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see '{self.prog} --help')")
 
 
-def _one_line(e: BaseException) -> str:
-    text = " ".join(str(e).split())
-    return text or type(e).__name__
-
-
 # --------------------------------------------------------------------------------------------
 # Helpers
-
-
-def _prepare_out_dir(path: Path) -> Path:
-    """Create ``path`` if needed and check a file can be written there."""
-    if path.exists() and not path.is_dir():
-        raise UsageError(f"output folder '{path}' is a file (give a folder to write into)")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=path, prefix=".scalf-write-test-"):
-            pass
-    except OSError as e:
-        raise UsageError(f"output folder '{path}' is not writable "
-                         f"({e.strerror or _one_line(e)})") from None
-    return path
 
 
 def _import_simulate() -> Any:
@@ -122,63 +95,6 @@ def _output_names() -> tuple[str, ...]:
     from scalf_casadi.report.plots import PLOT_FILES, REALISM_PLOT_FILES
     return ("config.toml", "log.npz", "metrics.json", *PLOT_FILES, *REALISM_PLOT_FILES,
             "video.mp4", "snapshots.png")
-
-
-def _write_results(log: Any, cfg: Any, out: Path, strict: bool = True) -> tuple[dict | None, list]:
-    """Write log.npz, metrics.json and the plots; returns (metrics, failures).
-
-    With ``strict=False`` (a partial log after a failure) every step is attempted and failures
-    are collected instead of raised.
-    """
-    from scalf_casadi.report.plots import plot_run
-    from scalf_casadi.report.run_report import write_run_report
-    from scalf_casadi.sim.metrics import compute_metrics, write_metrics
-
-    metrics = None
-    failures = []
-
-    def attempt(what: str, fn: Any) -> Any:
-        if strict:
-            return fn()
-        try:
-            return fn()
-        except Exception as e:  # noqa: BLE001 - partial results: keep going, report at the end
-            failures.append(f"{what}: {_one_line(e)}")
-            return None
-
-    attempt("log.npz", lambda: log.save(out / "log.npz"))
-    metrics = attempt("metrics", lambda: compute_metrics(log, cfg))
-    if metrics is not None:
-        attempt("metrics.json", lambda: write_metrics(metrics, out / "metrics.json"))
-    attempt("plots", lambda: plot_run(log, out, name=cfg.name))
-    if metrics is not None:
-        attempt("report.md", lambda: write_run_report(metrics, cfg, out))
-    return metrics, failures
-
-
-def _fmt(x: Any, spec: str = ".2f") -> str:
-    return "n/a" if x is None else format(float(x), spec)
-
-
-def _summary(m: dict, cfg: Any, out: Path) -> str:
-    status = (f"FELL at {_fmt(m['fall_time_s'])} s" if m["fell"] else
-              "completed, no fall" if m["completed"] else "stopped early, no fall")
-    vx, vy = m["velocity_mps"]["mean"]
-    cx, cy, cw = cfg.command.velocity
-    ex, ey = m["velocity_mps"]["rms_error"]
-    lines = [
-        f"{m['scenario']}: {_fmt(m['sim_time_s'], '.1f')} s simulated, {status}",
-        f"  roll rms {_fmt(m['roll_deg']['rms'])} deg (max {_fmt(m['roll_deg']['max_abs'])}), "
-        f"pitch rms {_fmt(m['pitch_deg']['rms'])} deg (max {_fmt(m['pitch_deg']['max_abs'])})",
-        f"  mean velocity [{_fmt(vx)}, {_fmt(vy)}] m/s for command [{cx:.2f}, {cy:.2f}] "
-        f"(rms error [{_fmt(ex)}, {_fmt(ey)}]); yaw rate {_fmt(m['yaw_rate_radps']['mean'])} "
-        f"rad/s for {cw:.2f}",
-        f"  real-time factor {_fmt(m['real_time_factor'], '.1f')}x "
-        f"(wall {_fmt(m['wall_time_s'])} s); MPC solve median "
-        f"{_fmt(m['mpc_solve_us']['median'], '.0f')} us",
-        f"  results in {out}/ (config.toml, log.npz, metrics.json, *.png)",
-    ]
-    return "\n".join(lines)
 
 
 # --------------------------------------------------------------------------------------------

@@ -12,7 +12,8 @@
     (``results/cosim-<name>/``); prints the summary, the controller FMU's doStep time and the
     co-simulation real-time factor.
 
-Registered in ``cli.py`` by :func:`add_commands`; errors go through ``cli.main``'s exit codes.
+Registered in ``cli.py`` by :func:`add_commands`; errors (``cli_common``) go through ``cli.main``'s
+exit codes.
 """
 
 from __future__ import annotations
@@ -61,13 +62,13 @@ def _scenario(name: str | None, sets: list[str] | None) -> Any:
 
 
 def cmd_fmu(args: argparse.Namespace) -> int:
-    from scalf_casadi.cli import RunFailure, _one_line, _prepare_out_dir
+    from scalf_casadi.cli_common import RunFailure, one_line, prepare_out_dir
     from scalf_casadi.codegen.build import CompilerNotFound
     from scalf_casadi.fmu.build import build_controller_fmu, build_plant_fmu
     from scalf_casadi.kinematics.robot import robot_description
 
     cfg = _scenario(args.scenario, args.set)
-    out = _prepare_out_dir(Path(args.out)) if args.out else None
+    out = prepare_out_dir(Path(args.out)) if args.out else None
     try:
         if args.which == "controller":
             b = build_controller_fmu(cfg.controller, args.fmi, out_dir=out,
@@ -75,9 +76,9 @@ def cmd_fmu(args: argparse.Namespace) -> int:
         else:
             b = build_plant_fmu(cfg.plant, args.fmi, out_dir=out)
     except CompilerNotFound as e:
-        raise RunFailure(_one_line(e)) from None
+        raise RunFailure(one_line(e)) from None
     except (RuntimeError, OSError) as e:
-        raise RunFailure(f"building the {args.which} FMU failed: {_one_line(e)}") from None
+        raise RunFailure(f"building the {args.which} FMU failed: {one_line(e)}") from None
     from fmpy.validation import validate_fmu
 
     problems = validate_fmu(str(b.path))
@@ -90,18 +91,18 @@ def cmd_fmu(args: argparse.Namespace) -> int:
 
 
 def cmd_cosim(args: argparse.Namespace) -> int:
-    from scalf_casadi.cli import (RunFailure, _one_line, _prepare_out_dir, _summary,
-                                  _write_results)
+    from scalf_casadi.cli_common import (RunFailure, one_line, prepare_out_dir, summary,
+                                         write_results)
     from scalf_casadi.config import ConfigError, load_scenario, to_toml
     from scalf_casadi.sim.cosim import cosimulate
     from scalf_casadi.sim.metrics import nan_to_none
 
     if not args.duration > 0:
-        from scalf_casadi.cli import UsageError
+        from scalf_casadi.cli_common import UsageError
         raise UsageError(f"--duration must be > 0 s, got {args.duration}")
     cfg = load_scenario(args.scenario, [*(args.set or []), f"duration={args.duration!r}"])
     out = Path(args.out) if args.out else Path("results") / f"cosim-{cfg.name}"
-    _prepare_out_dir(out)
+    prepare_out_dir(out)
     (out / "config.toml").write_text(to_toml(cfg))
     try:
         log = cosimulate(cfg, args.fmi, progress=not args.quiet)
@@ -113,14 +114,14 @@ def cmd_cosim(args: argparse.Namespace) -> int:
         partial = getattr(exc, "log", None)
         note = ""
         if partial is not None:
-            _write_results(partial, cfg, out, strict=False)
+            write_results(partial, cfg, out, strict=False)
             _write_cosim_json(partial, out)
             note = f"; partial results in {out}/"
-        raise RunFailure(f"co-simulation failed: {type(exc).__name__}: {_one_line(exc)}{note}"
+        raise RunFailure(f"co-simulation failed: {type(exc).__name__}: {one_line(exc)}{note}"
                          ) from None
-    metrics, _ = _write_results(log, cfg, out)
+    metrics, _ = write_results(log, cfg, out)
     _write_cosim_json(log, out)
-    print(_summary(nan_to_none(metrics), cfg, out))
+    print(summary(nan_to_none(metrics), cfg, out))
     for line in timing_lines(log.meta["timing"], args.fmi):
         print(line)
     return 0
@@ -148,7 +149,7 @@ def _write_cosim_json(log: Any, out: Path) -> None:
 
 def bench_fmu(cfg: Any, quiet: bool = True) -> None:
     """``scalf bench --fmu``: co-simulate ``cfg`` as FMUs (FMI 2.0 and 3.0), print the timings."""
-    from scalf_casadi.cli import RunFailure, _one_line
+    from scalf_casadi.cli_common import RunFailure, one_line
     from scalf_casadi.sim.cosim import cosimulate
 
     for v in (2, 3):
@@ -156,7 +157,7 @@ def bench_fmu(cfg: Any, quiet: bool = True) -> None:
             log = cosimulate(cfg, v, progress=not quiet)
         except Exception as exc:  # noqa: BLE001 - one line
             raise RunFailure(f"FMU co-simulation failed: {type(exc).__name__}: "
-                             f"{_one_line(exc)}") from None
+                             f"{one_line(exc)}") from None
         status = "fell" if log.meta["fell"] else f"{log.meta['sim_time_s']:.1f} s, no fall"
         print(f"scalf bench --fmu: {cfg.name} co-simulated ({status})")
         for line in timing_lines(log.meta["timing"], v):

@@ -156,9 +156,10 @@ def main(argv: list[str] | None = None) -> int:
 
     # Compile the controller once here so that the workers find it built.
     from scalf_casadi.config import load_scenario
-    from scalf_casadi.control.controller import Controller, ControllerProblem
+    from scalf_casadi.control.controller import ControllerProblem
+    from scalf_casadi.sim.backends import build_controller
 
-    Controller(ControllerProblem.from_config(load_scenario(names[0], list(args.set)).controller))
+    build_controller(ControllerProblem.from_config(load_scenario(names[0], list(args.set)).controller))
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         rows = list(pool.map(run_one, jobs))
     rows.sort(key=lambda r: (list(SCENARIOS).index(r["scenario"])

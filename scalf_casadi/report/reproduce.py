@@ -45,6 +45,7 @@ from scalf_casadi.report.stats import (
     estimate_changes,
     five_number_summary,
 )
+from scalf_casadi.report.summary_io import write_summary  # noqa: F401 - also its old home
 
 SERIES_RATE_HZ = 100.0
 """Rate of the decimated channels a task returns, Hz."""
@@ -165,7 +166,8 @@ def warm_up(exps: tuple[Experiment, ...], duration_scale: float = 1.0) -> list[s
     The generated C lands in ``build/<name>-<hash>/``; the workers then load it instead of
     compiling concurrently. Returns the backends built (one per distinct config).
     """
-    from scalf_casadi.control.controller import Controller, ControllerProblem
+    from scalf_casadi.control.controller import ControllerProblem
+    from scalf_casadi.sim.backends import build_controller
 
     seen, built = set(), []
     for exp in exps:
@@ -177,7 +179,7 @@ def warm_up(exps: tuple[Experiment, ...], duration_scale: float = 1.0) -> list[s
         if key in seen:
             continue
         seen.add(key)
-        built.append(Controller(ControllerProblem.from_scenario(cfg)).backend)
+        built.append(build_controller(ControllerProblem.from_scenario(cfg)).backend)
     return built
 
 
@@ -301,10 +303,3 @@ def reproduce(out_dir: Path | str, workers: int | None = None, scheduler: str | 
     say(f"wrote {out_dir / 'report.md'} ({len(exps) - n_failed} runs ok, {n_failed} failed) "
         f"in {summary['run']['wall_time_s']:.0f} s")
     return summary
-
-
-def write_summary(summary: dict, path: Path) -> None:
-    """Strict JSON (NaN as null) of a summary."""
-    from scalf_casadi.sim.metrics import nan_to_none
-
-    path.write_text(json.dumps(nan_to_none(summary), indent=2, allow_nan=False) + "\n")

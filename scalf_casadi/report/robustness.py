@@ -114,11 +114,12 @@ def pushes(n: int = PUSHES_PER_SEED, seed: int | tuple[int, ...] = 0, workers: i
            ) -> list[dict]:
     """The push runs of one seed or several (``n`` cases each, those of ``directions``), in
     parallel processes, with ``overrides`` applied to every run."""
-    from scalf_casadi.control.controller import Controller, ControllerProblem
+    from scalf_casadi.control.controller import ControllerProblem
+    from scalf_casadi.sim.backends import build_controller
 
     seeds = (seed,) if isinstance(seed, int) else tuple(seed)
     cases = [c for s in seeds for c in push_cases(n, s) if c["direction"] in directions]
-    Controller(ControllerProblem.from_scenario(
+    build_controller(ControllerProblem.from_scenario(
         load_scenario("trot-in-place", list(overrides))))  # build the C once
     with ProcessPoolExecutor(max_workers=workers) as pool:
         return list(pool.map(_run_push, [(c, tuple(overrides)) for c in cases]))

@@ -537,7 +537,7 @@ def write_report(results: dict[str, dict], exps: tuple[Experiment, ...], out_dir
     Returns:
         The summary written to ``summary.json``.
     """
-    from scalf_casadi.report.reproduce import write_summary
+    from scalf_casadi.report.summary_io import write_summary
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -1,12 +1,14 @@
 """Co-simulation of the controller FMU and the plant FMU with FMPy as the master.
 
-The two FMUs (``fmu.build``) are connected at the controller tick (1 ms) in the order of the
-Python loop (``sim/loop.py``), Gauss-Seidel: at each communication point t the plant's sensor
-outputs and the scenario's command (:func:`~scalf_casadi.sim.loop.applied_command`) go to the
-controller, the controller steps, its torques go to the plant, the plant steps. The result is
-the same :class:`~scalf_casadi.sim.log.RunLog` as ``scalf run`` (so the same metrics.json and
-plots); channels the FMUs do not provide stay NaN (``mpc_solve_us``: the MPC solve is inside the
-controller's doStep; ``tick_us`` is the controller's doStep, ``plant_us`` the plant's).
+The two FMUs (``fmu.build``) are the two backends of the one closed loop
+(:func:`~scalf_casadi.sim.closed_loop.run_loop`, the loop of ``scalf run``), connected at the
+controller tick (1 ms), Gauss-Seidel: at each communication point t the plant's sensor outputs
+and the scenario's command go to the controller, the controller steps, its torques go to the
+plant, the plant steps. The result is the same :class:`~scalf_casadi.sim.log.RunLog` as
+``scalf run`` (so the same metrics.json and plots, the same fall test); channels the FMUs do not
+provide stay NaN (``mpc_solve_us``: the MPC solve is inside the controller's doStep; the realism
+channels). ``tick_us`` is the controller FMU's set + doStep + get, ``plant_us`` the plant's per
+physics step.
 
 Scenarios with disturbances, sensor noise or injected faults are refused: the plant FMU is the
 undisturbed robot.
@@ -15,15 +17,14 @@ undisturbed robot.
 from __future__ import annotations
 
 import dataclasses
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from scalf_casadi.config import ConfigError, ScenarioConfig
 from scalf_casadi.fmu.runner import FmuInstance
+from scalf_casadi.sim.closed_loop import SimulationError, Tick, run_loop
 from scalf_casadi.sim.log import RunLog
-from scalf_casadi.sim.loop import FALL_HEIGHT_M, FALL_TILT_RAD, SimulationError, applied_command
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,90 @@ def check_cosim_scenario(cfg: ScenarioConfig) -> None:
                           "plant steps")
 
 
+class FmuPlant:
+    """The plant FMU as a loop backend (:class:`~scalf_casadi.sim.closed_loop.PlantBackend`)."""
+
+    def __init__(self, fmu: FmuInstance, table, cfg: ScenarioConfig, h: float) -> None:
+        from scalf_casadi.signals import SENSORS, TRUTH, TRUTH_EXTRA
+
+        self.fmu, self.h, self.time = fmu, h, 0.0
+        self._sens = np.array(table.vrs("sensors"), dtype=np.uint32)
+        self._truth = np.array(table.vrs("truth"), dtype=np.uint32)
+        self._tau = np.array(table.vrs("actuators"), dtype=np.uint32)
+        self._frame = np.zeros(SENSORS.size)
+        self._truth_buf = np.zeros(TRUTH.size)
+        self._com = np.asarray(cfg.plant.com_offset, dtype=float)[:2]
+        self._extra_com, self._extra_m = TRUTH_EXTRA.slice("com"), TRUTH_EXTRA.slice("m_pyl")
+
+    def sensors(self) -> np.ndarray:
+        self.fmu.get(self._sens, self._frame)
+        return self._frame
+
+    def advance(self, tau: np.ndarray, substeps: int) -> None:
+        """One doStep of the tick ``h`` (whole multiples of the physics step)."""
+        self.fmu.set(self._tau, tau)
+        self.fmu.do_step(self.time, self.h)
+        self.time = self.time + self.h
+
+    def truth_into(self, out: np.ndarray) -> None:
+        self.fmu.get(self._truth, self._truth_buf)
+        out[:] = self._truth_buf
+
+    def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> None:
+        """The configured CoM and no payload (the plant FMU has neither payload nor load)."""
+        out[self._extra_com] = self._com
+        out[self._extra_m] = 0.0
+
+
+class FmuController:
+    """The controller FMU as a loop backend (:class:`~scalf_casadi.sim.closed_loop.
+    ControllerBackend`); an MPC solve is seen in its ``mpc_solves`` counter (its wall time is
+    inside doStep: ``last_solve_s`` is NaN)."""
+
+    def __init__(self, fmu: FmuInstance, table, h: float) -> None:
+        from scalf_casadi.control.controller import ESTIMATE
+        from scalf_casadi.fmu.variables import ACTUATORS
+        from scalf_casadi.signals import COMMAND, SENSORS
+
+        self.fmu, self.h, self.t = fmu, h, 0.0
+        self._in = np.array(table.vrs("sensors") + table.vrs("command"), dtype=np.uint32)
+        self._out = np.array(table.vrs("actuators") + table.vrs("estimate") + table.vrs("status"),
+                             dtype=np.uint32)
+        self._x_in = np.zeros(self._in.size)
+        self._x_out = np.zeros(self._out.size)
+        n_s, n_a, n_e = SENSORS.size, ACTUATORS.size, ESTIMATE.size
+        self._n_s, self._n_c = n_s, COMMAND.size
+        self._tau = self._x_out[:n_a]
+        self._est = self._x_out[n_a:n_a + n_e]
+        status = table.block("status").layout
+        st = self._x_out[n_a + n_e:]
+        self._forces = st[status.slice("forces")]
+        self._solves = st[status.slice("mpc_solves")]
+        self._n_solves = 0.0
+        self.last_estimate = self._est
+        self.last_solve_s: float | None = None
+        self.last_mpc_input: np.ndarray | None = None
+
+    @property
+    def forces(self) -> np.ndarray:
+        return self._forces
+
+    def step(self, sensors: np.ndarray, command: np.ndarray) -> np.ndarray:
+        self._x_in[:self._n_s] = sensors
+        self._x_in[self._n_s:self._n_s + self._n_c] = command
+        self.fmu.set(self._in, self._x_in)
+        self.fmu.do_step(self.t, self.h)
+        self.fmu.get(self._out, self._x_out)
+        self.t = self.t + self.h
+        n = self._solves[0]
+        self.last_solve_s = float("nan") if n > self._n_solves else None
+        self._n_solves = n
+        return self._tau.copy()
+
+    def inject_qp_failure(self) -> None:
+        raise ConfigError("faults are not injected in co-simulation")
+
+
 def cosimulate(cfg: ScenarioConfig, fmi_version: int = 2, progress: bool = False,
                opt_level: str | None = None) -> RunLog:
     """Build (or reuse) both FMUs for ``cfg`` and co-simulate ``cfg.duration`` seconds.
@@ -77,148 +162,57 @@ def cosimulate(cfg: ScenarioConfig, fmi_version: int = 2, progress: bool = False
         ConfigError: a scenario the plant FMU cannot run (see :func:`check_cosim_scenario`).
         SimulationError: an FMU call failed (the partial log is attached).
     """
-    from scalf_casadi.control.controller import ESTIMATE
     from scalf_casadi.fmu.build import build_controller_fmu, build_plant_fmu
-    from scalf_casadi.fmu.variables import ACTUATORS, TRUTH
     from scalf_casadi.kinematics.robot import robot_description
-    from scalf_casadi.signals import COMMAND, SENSORS
 
     check_cosim_scenario(cfg)
     cb = build_controller_fmu(cfg.controller, fmi_version, opt_level=opt_level,
                               robot=robot_description(cfg))
     pb = build_plant_fmu(cfg.plant, fmi_version, opt_level=opt_level)
-    ct, pt = cb.table, pb.table
     h = 1.0 / cfg.controller.rate_hz
     n_ticks = int(round(cfg.duration / h))
     log = RunLog(capacity=n_ticks)
-    log.meta.update(nominal_height=cfg.controller.height, fell=False, fall_time_s=float("nan"),
-                    completed=False, reason="running", scenario=cfg.name, backend="fmu",
-                    fmi_version=fmi_version, fmus=[str(cb.path), str(pb.path)])
-    ctrl = FmuInstance(cb.path, "controller")
-    try:
-        plant = FmuInstance(pb.path, "plant")
-    except BaseException:
-        ctrl.close()
-        raise
-    # buffers: value references and values
-    p_sens = np.array(pt.vrs("sensors"), dtype=np.uint32)
-    p_truth = np.array(pt.vrs("truth"), dtype=np.uint32)
-    p_tau = np.array(pt.vrs("actuators"), dtype=np.uint32)
-    c_in = np.array(ct.vrs("sensors") + ct.vrs("command"), dtype=np.uint32)
-    c_out = np.array(ct.vrs("actuators") + ct.vrs("estimate") + ct.vrs("status"),
-                     dtype=np.uint32)
-    x_in = np.zeros(c_in.size)
-    x_out = np.zeros(c_out.size)
-    tau = np.zeros(ACTUATORS.size)
-    truth = np.zeros(TRUTH.size)
-    n_s, n_a, n_e = SENSORS.size, ACTUATORS.size, ESTIMATE.size
-    status_layout = ct.block("status").layout
-    E = {f.name: ESTIMATE.slice(f.name) for f in ESTIMATE.fields}
-    T = {f.name: TRUTH.slice(f.name) for f in TRUTH.fields}
-    S = {f.name: status_layout.slice(f.name) for f in status_layout.fields}
-    est_has = set(E)
-    true_com = np.asarray(cfg.plant.com_offset)[:2]
-    c_us = np.full(n_ticks, np.nan)
-    p_us = np.full(n_ticks, np.nan)
+    log.meta.update(backend="fmu", fmi_version=fmi_version, fmus=[str(cb.path), str(pb.path)],
+                    plant_realism=False)
     solved_at = np.zeros(n_ticks, dtype=bool)
-    bar = None
-    if progress:
-        from tqdm import tqdm
 
-        bar = tqdm(total=n_ticks, unit="tick", desc=f"{cfg.name} (FMI {fmi_version})",
-                   mininterval=0.5)
-    D = log.data
-    t = 0.0
-    solves = 0.0
-    wall0 = time.perf_counter()
+    def mark_solves(tick: Tick) -> None:
+        solved_at[tick.k] = tick.solved
 
-    def finish() -> RunLog:
-        return _finish(log, t, wall0, bar, c_us, p_us, solved_at)
-
+    ctrl_fmu = FmuInstance(cb.path, "controller")
     try:
-        ctrl.initialize()
-        plant.initialize()
-        for k in range(n_ticks):
-            plant.get(p_sens, x_in[:n_s])
-            command = applied_command(cfg, t)
-            x_in[n_s:n_s + COMMAND.size] = command
-            c0 = time.perf_counter()
-            ctrl.set(c_in, x_in)
-            ctrl.do_step(t, h)
-            ctrl.get(c_out, x_out)
-            c1 = time.perf_counter()
-            tau[:] = x_out[:n_a]
-            plant.set(p_tau, tau)
-            plant.do_step(t, h)
-            plant.get(p_truth, truth)
-            c2 = time.perf_counter()
-            t_prev, t = t, t + h
-            est = x_out[n_a:n_a + n_e]
-            st = x_out[n_a + n_e:]
-            i = log.row()
-            D["t"][i] = t
-            D["truth_rpy"][i] = truth[T["rpy"]]
-            D["truth_p_W"][i] = truth[T["p_W"]]
-            D["truth_v_H"][i] = truth[T["v_H"]]
-            D["truth_yaw_rate"][i] = truth[T["yaw_rate"]][0]
-            D["truth_height"][i] = truth[T["height"]][0]
-            D["truth_fz"][i] = truth[T["fz"]]
-            D["est_rpy"][i] = est[E["rpy"]]
-            D["est_v_H"][i] = est[E["v_H"]]
-            D["est_height"][i] = est[E["height"]][0]
-            D["stance"][i] = est[E["stance"]]
-            D["est_com"][i] = est[E["r_com"]][:2]
-            D["est_m_r"][i] = est[E["m_r"]][0]
-            D["est_m_pyl"][i] = est[E["m_pyl"]][0]
-            D["est_fz"][i] = est[E["contact_fz"]]
-            D["s_flag"][i] = est[E["s_flag"]][0]
-            D["force_mass"][i] = est[E["force_mass"]][0]
-            D["pyl_detected_at"][i] = est[E["detected_at"]][0]
-            for name in ("faults", "safe_stop"):
-                if name in D and name in est_has:
-                    D[name][i] = est[E[name]] if D[name].ndim > 1 else est[E[name]][0]
-            D["truth_com"][i] = true_com
-            D["truth_m_pyl"][i] = 0.0
-            D["command"][i] = command
-            D["force_cmd_W"][i] = st[S["forces"]].reshape(4, 3)
-            D["tau"][i] = tau
-            c_us[k] = D["tick_us"][i] = (c1 - c0) * 1e6
-            p_us[k] = D["plant_us"][i] = (c2 - c1) * 1e6
-            n_solves = st[S["mpc_solves"]][0]
-            if n_solves > solves:
-                log.solves["mpc_t"].append(t_prev)
-                log.solves["mpc_solve_us"].append(float("nan"))
-                solves = n_solves
-                solved_at[k] = True
-            log.commit()
-            if bar is not None and k % 200 == 0:
-                bar.update(200 if k else 1)
-            rpy = truth[T["rpy"]]
-            if (truth[T["height"]][0] < FALL_HEIGHT_M or abs(rpy[0]) > FALL_TILT_RAD
-                    or abs(rpy[1]) > FALL_TILT_RAD or truth[T["trunk_contact"]][0] > 0.5):
-                log.meta.update(fell=True, fall_time_s=t)
-                break
-    except KeyboardInterrupt:
-        log.meta.update(reason="interrupted")
-        raise SimulationError("interrupted", finish()) from None
-    except Exception as e:  # keep the partial log
-        log.meta.update(reason=f"{type(e).__name__}: {e}")
-        raise SimulationError(str(e), finish()) from e
+        plant_fmu = FmuInstance(pb.path, "plant")
+    except BaseException:
+        ctrl_fmu.close()
+        raise
+    plant = FmuPlant(plant_fmu, pb.table, cfg, h)
+    try:
+        ctrl_fmu.initialize()
+        plant_fmu.initialize()
+        run_loop(cfg, plant, FmuController(ctrl_fmu, cb.table, h), log, [mark_solves],
+                 progress=f"{cfg.name} (FMI {fmi_version})" if progress else None,
+                 substeps=round(h / cfg.plant.timestep), tick_s=h)
+    except SimulationError as e:
+        _timing(log, solved_at)
+        raise SimulationError(str(e), log) from e.__cause__
+    except Exception as e:  # an FMU failed before the loop ran
+        log.meta.update(reason=f"{type(e).__name__}: {e}", sim_time_s=plant.time,
+                        wall_time_s=0.0)
+        _timing(log, solved_at)
+        raise SimulationError(str(e), log) from e
     finally:
-        ctrl.close()
-        plant.close()
-    fell = log.meta["fell"]
-    log.meta.update(completed=not fell, reason="fell" if fell else "duration reached")
-    return finish()
+        ctrl_fmu.close()
+        plant_fmu.close()
+    return _timing(log, solved_at)
 
 
-def _finish(log: RunLog, t: float, wall0: float, bar, c_us, p_us, solved_at) -> RunLog:
-    if bar is not None:
-        bar.update(log.n - bar.n)
-        bar.close()
-    wall = time.perf_counter() - wall0
-    log.meta.update(sim_time_s=t, wall_time_s=wall)
-    timing = CosimTiming(_stats(c_us), _stats(c_us[solved_at]), _stats(c_us[~solved_at]),
+def _timing(log: RunLog, solved_at: np.ndarray) -> RunLog:
+    """Add ``timing`` (:class:`CosimTiming` as a dict) to ``log.meta``."""
+    c_us, p_us = log["tick_us"], log["plant_us"]
+    solved = solved_at[:log.n]
+    wall = log.meta.get("wall_time_s", 0.0)
+    t = log.meta.get("sim_time_s", 0.0)
+    timing = CosimTiming(_stats(c_us), _stats(c_us[solved]), _stats(c_us[~solved]),
                          _stats(p_us), t / wall if wall > 0 else float("nan"))
     log.meta["timing"] = dataclasses.asdict(timing)
     return log

@@ -1,9 +1,10 @@
 """Record the MPC's inputs from a closed-loop run (benchmarks, generated-C tests, C examples).
 
-The recorder runs the same plant and controller as :func:`scalf_casadi.sim.loop.simulate` and
-wraps the controller's ``mpc_step`` call, so every QP the controller solved is kept exactly as it
-was posed: ``mpc_input`` (layout ``MPC_INPUT``) per solve, the constant ``mpc_params``
-(layout ``MPC_PARAMS``) once.
+The recorder is an observer of the one closed loop (:func:`scalf_casadi.sim.closed_loop.run_loop`)
+with the plant and controller of :func:`scalf_casadi.sim.loop.simulate` (same fall test, same
+sensor faults), so every QP the controller solved is kept exactly as it was posed:
+``mpc_input`` (layout ``MPC_INPUT``) per solve, the constant ``mpc_params`` (layout
+``MPC_PARAMS``) once.
 """
 
 from __future__ import annotations
@@ -13,10 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from scalf_casadi.config import ScenarioConfig
-from scalf_casadi.control.controller import Controller, ControllerProblem
 from scalf_casadi.model.state import MPC_INPUT
-from scalf_casadi.plant.scalf3 import Scalf3Plant
-from scalf_casadi.sim.loop import FALL_HEIGHT_M, FALL_TILT_RAD, applied_command
+from scalf_casadi.sim.closed_loop import Tick, run_loop
 
 
 @dataclass(frozen=True)
@@ -53,34 +52,22 @@ def record_mpc_inputs(cfg: ScenarioConfig, backend: str | None = None,
     Returns:
         The recording (the run stops early on a fall, with ``fell`` set).
     """
-    plant = Scalf3Plant.from_scenario(cfg)
-    ctl = Controller(ControllerProblem.from_scenario(cfg), backend=backend)
+    from scalf_casadi.sim.backends import python_backends
+
+    plant, ctl = python_backends(cfg, backend)
     inputs: list[np.ndarray] = []
     times: list[float] = []
-    solve = ctl._mpc  # the call the tick makes; wrapped, not replaced
 
-    def recording_solve(mpc_input, mpc_params):
-        inputs.append(np.array(mpc_input, dtype=float).ravel().copy())
-        times.append(plant.time)
-        return solve(mpc_input, mpc_params)
+    def record(tick: Tick) -> bool:
+        if tick.solved:
+            inputs.append(np.array(tick.mpc_input, dtype=float).ravel())
+            times.append(tick.t)
+        return max_solves is not None and len(inputs) >= max_solves
 
-    ctl._mpc = recording_solve
-    substeps = round(1.0 / cfg.controller.rate_hz / cfg.plant.timestep)
-    n_ticks = int(round(cfg.duration / (substeps * cfg.plant.timestep)))
-    fell = False
-    for _ in range(n_ticks):
-        tau = ctl.step(plant.sensors(), applied_command(cfg, plant.time))
-        for _ in range(substeps):
-            plant.step(tau)
-        truth = plant.truth()
-        if (truth.height < FALL_HEIGHT_M or abs(truth.rpy[0]) > FALL_TILT_RAD
-                or abs(truth.rpy[1]) > FALL_TILT_RAD):
-            fell = True
-            break
-        if max_solves is not None and len(inputs) >= max_solves:
-            break
+    meta: dict = {}
+    run_loop(cfg, plant, ctl, observers=[record], meta=meta)
     arr = np.array(inputs, dtype=float).reshape(-1, MPC_INPUT.size)
     if max_solves is not None:
         arr, times = arr[:max_solves], times[:max_solves]
     return MpcRecording(scenario=cfg.name, inputs=arr, times=np.array(times),
-                        params=np.array(ctl.mpc_params, dtype=float), fell=fell)
+                        params=np.array(ctl.mpc_params, dtype=float), fell=bool(meta["fell"]))

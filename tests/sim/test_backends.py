@@ -6,6 +6,7 @@ import pytest
 from scalf_casadi.config import load_scenario
 from scalf_casadi.control.controller import Controller, ControllerProblem
 from scalf_casadi.plant.scalf3 import Scalf3Plant
+from scalf_casadi.sim.backends import build_controller
 from scalf_casadi.sim.loop import applied_command
 
 pytestmark = pytest.mark.slow
@@ -29,7 +30,7 @@ def recorded():
 
 def test_compiled_controller_replays_the_virtual_machine(recorded):
     problem, frames, commands, torques, mems = recorded
-    ctl = Controller(problem, backend="compiled")
+    ctl = build_controller(problem, backend="compiled")
     assert ctl.backend == "compiled", "gcc is part of the set-up (README); no fallback here"
     worst_tau = worst_mem = 0.0
     for s, c, tau, mem in zip(frames, commands, torques, mems):

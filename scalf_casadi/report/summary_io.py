@@ -1,0 +1,14 @@
+"""The reproduction's ``summary.json``: strict JSON (NaN as null), shared by ``reproduce`` and
+``writer`` (neither imports the other for it)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+
+def write_summary(summary: dict, path: Path) -> None:
+    """Strict JSON (NaN as null) of a summary."""
+    from scalf_casadi.sim.metrics import nan_to_none
+
+    path.write_text(json.dumps(nan_to_none(summary), indent=2, allow_nan=False) + "\n")
