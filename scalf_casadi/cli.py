@@ -224,7 +224,8 @@ def _keep_partial(exc: BaseException, cfg: Any, out: Path, stream: Any, recorder
                      code=code) from None
 
 
-def _bench_rows(m: dict, cfg: Any) -> list[tuple[str, ...]]:
+def _bench_rows(m: dict, cfg: Any, n_ticks: int = 0, cpu_s: float | None = None
+                ) -> list[tuple[str, ...]]:
     """Rows (quantity, value, reference, ratio, verdict) of the bench table."""
     tick_period_us = 1e6 / cfg.controller.rate_hz
     step_us = 1e6 * cfg.plant.timestep
@@ -240,6 +241,10 @@ def _bench_rows(m: dict, cfg: Any) -> list[tuple[str, ...]]:
         return "ok" if ok else "MISSED"
 
     mpc, tick, plant = m["mpc_solve_us"], m["controller_tick_us"], m["plant_step_us"]
+    # The whole loop's time per tick: wall time, and this process's CPU time (what the loop
+    # costs when other processes share the cores).
+    wall_tick = 1e6 * m["wall_time_s"] / max(n_ticks, 1)
+    cpu_tick = 1e6 * cpu_s / max(n_ticks, 1) if cpu_s is not None else float("nan")
     rows = [
         ("MPC solve, median", us(mpc["median"]), f"budget {MPC_BUDGET_US:.0f} us",
          ratio(mpc["median"], MPC_BUDGET_US, "budget"), verdict(mpc["median"] <= MPC_BUDGET_US)),
@@ -251,6 +256,10 @@ def _bench_rows(m: dict, cfg: Any) -> list[tuple[str, ...]]:
          ratio(tick["p99"], tick_period_us, "period"), ""),
         ("MuJoCo step, median", us(plant["median"]), f"physics step {step_us:.0f} us",
          f"{step_us / plant['median']:.1f} x real time", ""),
+        ("closed-loop tick (wall)", us(wall_tick), "MuJoCo step, median",
+         f"{wall_tick / plant['median']:.2f} x step", ""),
+        ("closed-loop tick (CPU)", us(cpu_tick), "MuJoCo step, median",
+         f"{cpu_tick / plant['median']:.2f} x step", ""),
         ("closed-loop real-time factor", f"{rtf:.1f} x", f"requirement {RTF_REQUIREMENT:.0f} x",
          ratio(rtf, RTF_REQUIREMENT, "requirement"), verdict(rtf >= RTF_REQUIREMENT)),
         ("", "", f"goal {RTF_GOAL:.0f} x", ratio(rtf, RTF_GOAL, "goal"),
@@ -290,7 +299,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print(f"warning: the run did not complete ({log.meta.get('reason', 'no reason given')}); "
               "the timings cover a partial run")
     print(_table(("quantity", "value", "reference", "ratio", ""),
-                 _bench_rows(m, cfg)))
+                 _bench_rows(m, cfg, log.n, log.meta.get("cpu_time_s"))))
     if getattr(args, "fmu", False):  # the same run co-simulated as FMUs (cli_fmu.py)
         from scalf_casadi.cli_fmu import bench_fmu
         bench_fmu(cfg, quiet=args.quiet)

@@ -177,6 +177,12 @@ class CompiledFunction:
             raise ValueError(f"{self.name}: {what} needs a contiguous float64 array of {size}")
         return array
 
+    @property
+    def raw_call(self) -> tuple:
+        """``(fn, args)``: ``fn(*args)`` runs on the buffers and returns the C status (0: ok);
+        for a caller's hot loop (one Python call less than :meth:`call`)."""
+        return self._fn, self._ptrs
+
     def call(self) -> list[np.ndarray]:
         """Run on the current input buffers; returns the output buffers."""
         if self._fn(*self._ptrs) != 0:

@@ -755,8 +755,9 @@ class Controller:
     a warning.
 
     After :meth:`step`: ``last_estimate`` (ESTIMATE), ``last_solve_s`` (the MPC's wall time, s,
-    or None without a solve this tick), ``last_mpc_input`` (MPC_INPUT of that solve, a buffer
-    valid until the next tick) and :attr:`forces` (12,) the ground forces asked, W, N.
+    or None without a solve this tick), ``last_mpc_input`` (MPC_INPUT of that solve) and
+    :attr:`forces` (12,) the ground forces asked, W, N; with compiled functions these are the
+    buffers themselves, valid until the next tick (copy to keep).
     """
 
     FUNCTION_NAMES = ("controller_sense", "mpc_step", "controller_actuate")
@@ -822,6 +823,10 @@ class Controller:
         self.mpc_params = mpc.inputs[1]
         self._io = (sense.inputs[1], sense.inputs[2], sense.outputs[2], sense.outputs[4],
                     act.inputs[2], act.inputs[3], mpc.outputs[0], mpc.outputs[2], act.outputs[1])
+        self._sense_fn, self._sense_ptrs = sense.raw_call
+        self._actuate_fn, self._actuate_ptrs = act.raw_call
+        self._u0_set = True  # zero u0 and solved before the first tick
+        self.last_estimate = sense.outputs[4]
         return True
 
     @property
@@ -876,12 +881,13 @@ class Controller:
         return tau.copy()
 
     def _step_chained(self, sensors: np.ndarray, command: np.ndarray) -> np.ndarray:
-        """:meth:`step` on chained buffers: the same calls on the same values, no copies."""
+        """:meth:`step` on chained buffers: the same calls on the same values, no copies
+        between the functions; ``last_estimate`` is then the estimate buffer itself."""
         s_in, c_in, due, est, u0, solved, u_out, status, tau = self._io
         s_in[:] = sensors
         c_in[:] = command
-        self._sense.call()
-        self.last_solve_s = None
+        if self._sense_fn(*self._sense_ptrs):
+            raise RuntimeError("controller_sense returned an error")
         if due[0] > 0.5:
             self.last_mpc_input = self._sense.outputs[1]
             t0 = time.perf_counter()
@@ -892,11 +898,15 @@ class Controller:
                 self.last_status, self._fail_next_solve = FORCED_FAILURE, False
             solved[0] = 1.0 if self.last_status == 0 else -1.0
             u0[:] = u_out
+            self._u0_set = True
         else:
-            solved[0] = 0.0
-            u0[:] = 0.0
-        self.last_estimate = est.copy()
-        self._actuate.call()
+            self.last_solve_s = None
+            if self._u0_set:
+                solved[0] = 0.0
+                u0[:] = 0.0
+                self._u0_set = False
+        if self._actuate_fn(*self._actuate_ptrs):
+            raise RuntimeError("controller_actuate returned an error")
         return tau.copy()
 
     def inject_qp_failure(self) -> None:

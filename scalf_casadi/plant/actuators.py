@@ -84,25 +84,36 @@ class ActuatorDynamics:
         self._buffer = np.zeros((max(self.n_delay, 1), self.lo.size))
         self._head = 0
         self.output = np.zeros(self.lo.size)
-        """(12,) actuator torque acting on the joints in the last step, N m."""
+        """(12,) actuator torque acting on the joints in the last step, N m (a buffer
+        overwritten by every step)."""
+        self._dy = np.zeros(self.lo.size)
+        self._neg_max_step = None if self.max_step is None else -self.max_step
         self._primed = False
 
     def step(self, tau_cmd: np.ndarray) -> np.ndarray:
         """Advance one physics step with the command ``tau_cmd`` (12, N m); returns the output
-        (12, N m) to apply during this step (also kept in :attr:`output`)."""
+        (12, N m) to apply during this step (:attr:`output`, overwritten by the next step).
+
+        In-place ufuncs (no temporaries; the same operations in the same order as the equations
+        of the module docstring, so the same values bit for bit)."""
         cmd = np.asarray(tau_cmd, dtype=float)
+        out, dy = self.output, self._dy
         if not self._primed:
             self._buffer[:] = cmd
-            self.output = np.maximum(np.minimum(cmd, self.hi), self.lo)
+            np.maximum(np.minimum(cmd, self.hi), self.lo, out=out)
             self._primed = True
         if self.n_delay:
             row = self._buffer[self._head]  # the command of n_delay steps ago
-            dy = self.gain * (row - self.output)
+            np.subtract(row, out, out=dy)
             row[:] = cmd
             self._head = (self._head + 1) % self.n_delay
         else:
-            dy = self.gain * (cmd - self.output)
+            np.subtract(cmd, out, out=dy)
+        np.multiply(self.gain, dy, out=dy)
         if self.max_step is not None:  # np.minimum/maximum: a third of np.clip's cost here
-            dy = np.maximum(np.minimum(dy, self.max_step), -self.max_step)
-        self.output = np.maximum(np.minimum(self.output + dy, self.hi), self.lo)
-        return self.output
+            np.minimum(dy, self.max_step, out=dy)
+            np.maximum(dy, self._neg_max_step, out=dy)
+        np.add(out, dy, out=out)
+        np.minimum(out, self.hi, out=out)
+        np.maximum(out, self.lo, out=out)
+        return out

@@ -35,6 +35,8 @@ _EXTRA_COM, _EXTRA_M_PYL = TRUTH_EXTRA.slice("com"), TRUTH_EXTRA.slice("m_pyl")
 _EXTRA_TAU_ACT, _EXTRA_TAU_MEAS = TRUTH_EXTRA.slice("tau_actuator"), TRUTH_EXTRA.slice("tau_measured")
 _EXTRA_GYRO, _EXTRA_ACC = TRUTH_EXTRA.slice("gyro_bias"), TRUTH_EXTRA.slice("accel_bias")
 _SENSOR_TAU = SENSORS.slice("tau")
+_EXTRA_BIASES = slice(_EXTRA_GYRO.start, _EXTRA_ACC.stop)
+assert _EXTRA_GYRO.stop == _EXTRA_ACC.start, "TRUTH_EXTRA: gyro_bias, then accel_bias"
 
 _SENSOR_BLOCKS = {
     "quat": ["imu_quat"],
@@ -105,6 +107,10 @@ class Scalf3Plant:
         for g in [*self.foot_geoms, self.floor_geom]:
             m.geom_friction[g, 0] = cfg.friction
         self.actuator_ids = np.array([m.actuator(name).id for name in ACTUATOR_NAMES])
+        ids = self.actuator_ids
+        contiguous = bool(np.all(np.diff(ids) == 1))
+        self._ctrl_index = slice(int(ids[0]), int(ids[-1]) + 1) if contiguous else ids
+        """Where ``JOINT_NAMES`` order sits in ``data.ctrl`` (a slice where it is contiguous)."""
         self.ctrl_range = m.actuator_ctrlrange[self.actuator_ids].copy()
         idx = np.empty(SENSORS.size, dtype=int)
         for block, names in _SENSOR_BLOCKS.items():
@@ -121,6 +127,16 @@ class Scalf3Plant:
         self.sensor_errors = (SensorErrors(cfg.sensors, cfg.timestep, limit, seed)
                               if has_errors(cfg.sensors) else None)
         self.data = mujoco.MjData(m)
+        # Views into MjData that stay valid for its life (MuJoCo never reallocates them).
+        self._qpos7 = self.data.qpos[0:7]
+        self._qvel6 = self.data.qvel[0:6]
+        self._xmat_z = self.data.xmat[self.trunk_id, 6:9]
+        self._trunk_floor = {(self.trunk_geom, self.floor_geom), (self.floor_geom, self.trunk_geom)}
+        self._sensordata = self.data.sensordata
+        self._ctrl = self.data.ctrl
+        self._actuator_force = self.data.actuator_force
+        self._extra_done: np.ndarray | None = None
+        self._realistic = self.realistic
         self.payload = Payload(dist.payload, m) if dist.has_payload else None
         self.moving_load = MovingLoad(dist.moving_load, m) if dist.has_moving_load else None
         self.pendulum = Pendulum(dist.pendulum, m, self.trunk_id) if dist.has_pendulum else None
@@ -165,6 +181,7 @@ class Scalf3Plant:
             self.sensor_errors.reset()
         self._noise_sample = None
         self._com_cache = None
+        self._extra_done = None
         mujoco.mj_forward(self.model, self.data)
 
     def sensors(self) -> np.ndarray:
@@ -176,7 +193,7 @@ class Scalf3Plant:
         (:mod:`scalf_casadi.plant.noise`), drawn once per physics step: calls between two steps
         return the same frame.
         """
-        frame = self.data.sensordata[self._sensor_index]
+        frame = self._sensordata[self._sensor_index]
         if self.sensor_errors is not None:
             frame = self.sensor_errors.apply(frame)
         if self.noise is None:
@@ -193,9 +210,9 @@ class Scalf3Plant:
         command and the joint receives the actuator's output (:attr:`actuator_torque`).
         """
         if self.actuators is None:
-            self.data.ctrl[self.actuator_ids] = tau
+            self._ctrl[self._ctrl_index] = tau
         else:
-            self.data.ctrl[self.actuator_ids] = self.actuators.step(tau)
+            self._ctrl[self._ctrl_index] = self.actuators.step(tau)
         for event in self._events:
             event.update(self.data)
         mujoco.mj_step(self.model, self.data)
@@ -278,24 +295,21 @@ class Scalf3Plant:
         """Add each foot's vertical contact force to ``fz`` (4 floats, N); return whether the
         trunk box touches the floor. One pass over MuJoCo's contacts."""
         d = self.data
-        n = d.ncon
-        if n == 0:
+        if not d.ncon:
             return False
-        contact = d.contact
-        geoms = contact.geom[:n].tolist()
-        frames = None
-        trunk, floor, legs = self.trunk_geom, self.floor_geom, self._leg_of_geom
+        contact = d.contact  # a list of the ncon active contacts
+        legs = self._leg_of_geom
         touches = False
-        for i in range(n):
-            g1, g2 = geoms[i]
+        frames = None
+        for i, (g1, g2) in enumerate(contact.geom.tolist()):
             leg = legs.get(g1, legs.get(g2))
             if leg is not None:
                 if frames is None:
-                    frames = contact.frame[:n, 2].tolist()
+                    frames = contact.frame[:, 2].tolist()
                 mujoco.mj_contactForce(self.model, d, i, self._wrench)
                 # normal force along the contact frame's first axis, projected on world z
                 fz[leg] += abs(float(self._wrench[0]) * frames[i])
-            elif (g1 == trunk and g2 == floor) or (g2 == trunk and g1 == floor):
+            elif (g1, g2) in self._trunk_floor:
                 touches = True
         return touches
 
@@ -311,28 +325,31 @@ class Scalf3Plant:
     def truth_values(self) -> list[float]:
         """Ground truth now as floats in the order of ``signals.TRUTH`` (p_W, rpy, v_H,
         yaw_rate, height, fz, trunk_contact); not for the controller."""
-        d = self.data
-        px, py, pz, w, x, y, z = d.qpos[0:7].tolist()
+        px, py, pz, w, x, y, z = self._qpos7.tolist()
         roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
         pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
         yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
         c, s = math.cos(yaw), math.sin(yaw)
-        vx, vy, vz, wx, wy, wz = d.qvel[0:6].tolist()
+        vx, vy, vz, wx, wy, wz = self._qvel6.tolist()
         # qvel[3:6] is the angular velocity in the body frame; yaw rate is its world z component.
-        R6, R7, R8 = d.xmat[self.trunk_id, 6:9].tolist()
-        fz = [0.0] * len(LEGS)
+        R6, R7, R8 = self._xmat_z.tolist()
+        fz = [0.0, 0.0, 0.0, 0.0]
         touches = self._scan_contacts(fz)
         return [px, py, pz, roll, pitch, yaw, c * vx + s * vy, -s * vx + c * vy, vz,
                 R6 * wx + R7 * wy + R8 * wz, pz, *fz, 1.0 if touches else 0.0]
 
-    def truth_into(self, out: np.ndarray) -> None:
-        """Write :meth:`truth_values` into ``out`` (``signals.TRUTH.size``,)."""
-        out[:] = self.truth_values()
+    def truth_into(self, out: np.ndarray) -> list[float]:
+        """Write :meth:`truth_values` into ``out`` (``signals.TRUTH.size``,); returns them."""
+        values = self.truth_values()
+        out[:] = values
+        return values
 
     def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> None:
         """Write the ``signals.TRUTH_EXTRA`` blocks into ``out``: the true CoM [c_x, c_y] (B, m)
         and payload (kg) always; on a realistic plant also the actuator torques, the torques
         the controller read (``sensors``' tau block) and the IMU biases (else left alone)."""
+        if out is self._extra_done:  # nothing moved since the last call into this buffer
+            return
         if self._com_cache is None:
             com = self.true_com_B()
             if self._com_constant:
@@ -341,13 +358,17 @@ class Scalf3Plant:
             com = self._com_cache
         out[_EXTRA_COM] = com[:2]
         out[_EXTRA_M_PYL] = self.true_payload_mass()
-        if self.realistic:
-            out[_EXTRA_TAU_ACT] = self.data.actuator_force[self.actuator_ids]
+        realistic = self._realistic
+        if self._com_cache is not None and self.payload is None and not realistic:
+            self._extra_done = out  # constant from now on: the next calls return at once
+        if realistic:
+            out[_EXTRA_TAU_ACT] = self._actuator_force[self._ctrl_index]
             if sensors is not None:
                 out[_EXTRA_TAU_MEAS] = sensors[_SENSOR_TAU]
-            g, a = self.imu_bias()
-            out[_EXTRA_GYRO] = g
-            out[_EXTRA_ACC] = a
+            if self.sensor_errors is not None:
+                out[_EXTRA_BIASES] = self.sensor_errors.biases
+            else:
+                out[_EXTRA_BIASES] = 0.0
 
     def truth(self) -> Truth:
         """Ground truth now (not for the controller)."""

@@ -105,6 +105,11 @@ class SensorErrors:
     def accel_bias(self) -> np.ndarray:
         return self._bias[self._k, 3:].copy()
 
+    @property
+    def biases(self) -> np.ndarray:
+        """(6,) gyro (rad/s) then accelerometer (m/s^2) bias now, B axes (a view: copy to keep)."""
+        return self._bias[self._k]
+
     def _refill(self) -> None:
         """Draw the next :data:`BLOCK_STEPS` steps at once (numpy's per-call cost dominates
         12-value draws): white noise, bias walk, and the additive offset of each frame."""

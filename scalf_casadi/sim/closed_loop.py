@@ -50,11 +50,13 @@ class PlantBackend(Protocol):
     def advance(self, tau: np.ndarray, substeps: int) -> None:
         """Apply the joint torques ``tau`` (12, N m) for ``substeps`` physics steps."""
 
-    def truth_into(self, out: np.ndarray) -> None:
-        """Write the ground truth now into ``out`` (TRUTH.size,)."""
+    def truth_into(self, out: np.ndarray) -> Sequence[float]:
+        """Write the ground truth now into ``out`` (TRUTH.size,) and return it (``out`` or
+        the same values as floats)."""
 
     def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> None:
-        """Write what it knows of TRUTH_EXTRA into ``out`` (TRUTH_EXTRA.size,; rest unchanged)."""
+        """Write what it knows of TRUTH_EXTRA into ``out`` (TRUTH_EXTRA.size,; rest unchanged).
+        The loop hands the same buffer every tick: a plant may skip rewriting constants."""
 
 
 class ControllerBackend(Protocol):
@@ -141,7 +143,7 @@ def run_loop(cfg: ScenarioConfig, plant: PlantBackend, controller: ControllerBac
         cfg: the scenario (command, faults, duration, rates).
         plant, controller: the two sides.
         log: filled with one row per tick (``meta``: fell, fall_time_s, completed, reason,
-            sim_time_s, wall_time_s) if given.
+            sim_time_s, wall_time_s, cpu_time_s: this process's CPU time, s) if given.
         observers: called with the :class:`Tick` after every tick.
         progress: a progress bar with this title (None: none).
         checkpoint: called with the log every :data:`CHECKPOINT_S` of simulated time.
@@ -166,19 +168,27 @@ def run_loop(cfg: ScenarioConfig, plant: PlantBackend, controller: ControllerBac
     faults = cfg.faults
     faulty = faults.nan_burst_start >= 0 or faults.dropout_start >= 0
     command_at = CommandSchedule(cfg)
-    scratch = np.full(ROW.size, np.nan)
     tick = Tick()
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=n_ticks, unit="tick", desc=progress, mininterval=0.5)
+    # One row (layout ROW) is filled through fixed views, then copied into the log's table.
+    cur = np.full(ROW.size, np.nan)
+    cur_truth, cur_extra, cur_est = cur[_ROW_TRUTH], cur[_ROW_EXTRA], cur[_ROW_EST]
+    cur_loop = cur[_ROW_LOOP]
+    cur_cmd, cur_tau, cur_forces = cur_loop[_CMD], cur_loop[_TAU], cur_loop[_FORCES]
+    table = log.table if log is not None else None
+    solves_t = log.solves["mpc_t"] if log is not None else []
+    solves_us = log.solves["mpc_solve_us"] if log is not None else []
     wall0 = time.perf_counter()
+    cpu0 = time.process_time()
     perf = time.perf_counter
     stopped = False
+    t = plant.time
     try:
         for k in range(n_ticks):
-            t = plant.time
             command = command_at(t)
             sensors = plant.sensors()
             if faulty:
@@ -191,33 +201,27 @@ def run_loop(cfg: ScenarioConfig, plant: PlantBackend, controller: ControllerBac
             c1 = perf()
             plant.advance(tau, substeps)
             c2 = perf()
-            if log is not None:
-                i = log.n
-                row = log.table[i]
-            else:
-                row = scratch
-            truth = row[_ROW_TRUTH]
-            plant.truth_into(truth)
-            plant.extra_truth_into(row[_ROW_EXTRA], sensors)
-            est = controller.last_estimate
-            row[_ROW_EST] = est
-            loop = row[_ROW_LOOP]
             t_end = plant.time
-            loop[_T] = t_end
-            loop[_CMD] = command
-            loop[_TAU] = tau
-            loop[_FORCES] = controller.forces
-            loop[_TICK_US] = (c1 - c0) * 1e6
-            loop[_PLANT_US] = (c2 - c1) * 1e6 / substeps
+            truth = plant.truth_into(cur_truth)
+            plant.extra_truth_into(cur_extra, sensors)
+            est = controller.last_estimate
+            cur_est[:] = est
+            cur_loop[_T] = t_end
+            cur_cmd[:] = command
+            cur_tau[:] = tau
+            cur_forces[:] = controller.forces
+            cur_loop[_TICK_US] = (c1 - c0) * 1e6
+            cur_loop[_PLANT_US] = (c2 - c1) * 1e6 / substeps
             solve_s = controller.last_solve_s
-            if log is not None:
+            if table is not None:
+                table[log.n] = cur
                 if solve_s is not None:
-                    log.solves["mpc_t"].append(t)
-                    log.solves["mpc_solve_us"].append(solve_s * 1e6)
-                log.n = i + 1
+                    solves_t.append(t)
+                    solves_us.append(solve_s * 1e6)
+                log.n += 1
             if observers:
                 tick.k, tick.t, tick.t_end, tick.command, tick.sensors = k, t, t_end, command, sensors
-                tick.tau, tick.estimate, tick.truth = tau, est, truth
+                tick.tau, tick.estimate, tick.truth = tau, est, cur_truth
                 tick.solved = solve_s is not None
                 tick.mpc_input = controller.last_mpc_input if tick.solved else None
                 for obs in observers:
@@ -232,23 +236,26 @@ def run_loop(cfg: ScenarioConfig, plant: PlantBackend, controller: ControllerBac
                 break
             if stopped:
                 break
+            t = t_end
     except KeyboardInterrupt:
         meta.update(reason="interrupted")
-        raise SimulationError("interrupted", _finish(log, plant, wall0, bar)) from None
+        raise SimulationError("interrupted", _finish(log, plant, wall0, cpu0, bar)) from None
     except Exception as e:  # keep the partial log (issue: a run that fails loses nothing)
         meta.update(reason=f"{type(e).__name__}: {e}")
-        raise SimulationError(str(e), _finish(log, plant, wall0, bar)) from e
+        raise SimulationError(str(e), _finish(log, plant, wall0, cpu0, bar)) from e
     fell = meta["fell"]
     meta.update(completed=not (fell or stopped),
                 reason="fell" if fell else "stopped by an observer" if stopped
                 else "duration reached")
-    return _finish(log, plant, wall0, bar)
+    return _finish(log, plant, wall0, cpu0, bar)
 
 
-def _finish(log: RunLog | None, plant: PlantBackend, wall0: float, bar) -> RunLog | None:
+def _finish(log: RunLog | None, plant: PlantBackend, wall0: float, cpu0: float,
+            bar) -> RunLog | None:
     if bar is not None:
         bar.update(max(0, (log.n if log is not None else bar.total) - bar.n))
         bar.close()
     if log is not None:
-        log.meta.update(sim_time_s=plant.time, wall_time_s=time.perf_counter() - wall0)
+        log.meta.update(sim_time_s=plant.time, wall_time_s=time.perf_counter() - wall0,
+                        cpu_time_s=time.process_time() - cpu0)
     return log

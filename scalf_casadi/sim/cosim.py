@@ -91,9 +91,10 @@ class FmuPlant:
         self.fmu.do_step(self.time, self.h)
         self.time = self.time + self.h
 
-    def truth_into(self, out: np.ndarray) -> None:
+    def truth_into(self, out: np.ndarray) -> np.ndarray:
         self.fmu.get(self._truth, self._truth_buf)
         out[:] = self._truth_buf
+        return self._truth_buf
 
     def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> None:
         """The configured CoM and no payload (the plant FMU has neither payload nor load)."""

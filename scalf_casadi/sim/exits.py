@@ -40,8 +40,9 @@ _HEIGHT, _ROLL = TRUTH.index("height"), TRUTH.slice("rpy").start
 _CONTACT = TRUTH.index("trunk_contact")
 
 
-def has_fallen(truth: np.ndarray) -> bool:
-    """Whether the robot has fallen, from the ground truth ``truth`` (TRUTH.size,): trunk centre
+def has_fallen(truth) -> bool:
+    """Whether the robot has fallen, from the ground truth ``truth`` (TRUTH.size,; an array or
+    a list of floats in that layout): trunk centre
     below FALL_HEIGHT_M, |roll| or |pitch| beyond FALL_TILT_RAD, or the trunk on the floor."""
     h, roll, pitch, contact = (truth[_HEIGHT], truth[_ROLL], truth[_ROLL + 1], truth[_CONTACT])
     return bool(h < FALL_HEIGHT_M or abs(roll) > FALL_TILT_RAD or abs(pitch) > FALL_TILT_RAD
