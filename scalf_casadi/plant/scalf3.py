@@ -29,12 +29,15 @@ from scalf_casadi.plant.noise import SensorNoise
 from scalf_casadi.plant.payload import Payload
 from scalf_casadi.plant.pendulum import Pendulum
 from scalf_casadi.plant.sensing import SensorErrors, has_errors
-from scalf_casadi.signals import SENSORS, TRUTH_EXTRA
+from scalf_casadi.signals import SENSORS, TRUTH, TRUTH_EXTRA
 
 _EXTRA_COM, _EXTRA_M_PYL = TRUTH_EXTRA.slice("com"), TRUTH_EXTRA.slice("m_pyl")
 _EXTRA_TAU_ACT, _EXTRA_TAU_MEAS = TRUTH_EXTRA.slice("tau_actuator"), TRUTH_EXTRA.slice("tau_measured")
 _EXTRA_GYRO, _EXTRA_ACC = TRUTH_EXTRA.slice("gyro_bias"), TRUTH_EXTRA.slice("accel_bias")
 _SENSOR_TAU = SENSORS.slice("tau")
+_TRUTH_FZ = TRUTH.slice("fz")
+assert TRUTH.names == ("p_W", "rpy", "v_H", "yaw_rate", "height", "fz", "trunk_contact"), \
+    "Scalf3Plant.truth_into writes the TRUTH fields in this order"
 _EXTRA_BIASES = slice(_EXTRA_GYRO.start, _EXTRA_ACC.stop)
 assert _EXTRA_GYRO.stop == _EXTRA_ACC.start, "TRUTH_EXTRA: gyro_bias, then accel_bias"
 
@@ -287,31 +290,7 @@ class Scalf3Plant:
 
     def foot_forces_z(self) -> np.ndarray:
         """Vertical contact force on each foot (4,), N (world z; flat floor)."""
-        fz = [0.0] * len(LEGS)
-        self._scan_contacts(fz)
-        return np.array(fz)
-
-    def _scan_contacts(self, fz: list) -> bool:
-        """Add each foot's vertical contact force to ``fz`` (4 floats, N); return whether the
-        trunk box touches the floor. One pass over MuJoCo's contacts."""
-        d = self.data
-        if not d.ncon:
-            return False
-        contact = d.contact  # a list of the ncon active contacts
-        legs = self._leg_of_geom
-        touches = False
-        frames = None
-        for i, (g1, g2) in enumerate(contact.geom.tolist()):
-            leg = legs.get(g1, legs.get(g2))
-            if leg is not None:
-                if frames is None:
-                    frames = contact.frame[:, 2].tolist()
-                mujoco.mj_contactForce(self.model, d, i, self._wrench)
-                # normal force along the contact frame's first axis, projected on world z
-                fz[leg] += abs(float(self._wrench[0]) * frames[i])
-            elif (g1, g2) in self._trunk_floor:
-                touches = True
-        return touches
+        return np.array(self.truth_values()[_TRUTH_FZ])
 
     def trunk_touches_floor(self) -> bool:
         """Whether the trunk box touches the floor (a fall; pendulum hits do not count)."""
@@ -325,6 +304,12 @@ class Scalf3Plant:
     def truth_values(self) -> list[float]:
         """Ground truth now as floats in the order of ``signals.TRUTH`` (p_W, rpy, v_H,
         yaw_rate, height, fz, trunk_contact); not for the controller."""
+        return self.truth_into(None)
+
+    def truth_into(self, out: np.ndarray | None) -> list[float]:
+        """Write :meth:`truth_values` into ``out`` (``signals.TRUTH.size``,; None: nowhere) and
+        return them. Float math on views of MjData and one pass over the contacts (the loop's
+        hot path: one call per tick)."""
         px, py, pz, w, x, y, z = self._qpos7.tolist()
         roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
         pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
@@ -334,14 +319,26 @@ class Scalf3Plant:
         # qvel[3:6] is the angular velocity in the body frame; yaw rate is its world z component.
         R6, R7, R8 = self._xmat_z.tolist()
         fz = [0.0, 0.0, 0.0, 0.0]
-        touches = self._scan_contacts(fz)
-        return [px, py, pz, roll, pitch, yaw, c * vx + s * vy, -s * vx + c * vy, vz,
-                R6 * wx + R7 * wy + R8 * wz, pz, *fz, 1.0 if touches else 0.0]
-
-    def truth_into(self, out: np.ndarray) -> list[float]:
-        """Write :meth:`truth_values` into ``out`` (``signals.TRUTH.size``,); returns them."""
-        values = self.truth_values()
-        out[:] = values
+        touches = False
+        d = self.data
+        if d.ncon:
+            contact = d.contact  # a list of the ncon active contacts
+            legs = self._leg_of_geom
+            frames = None
+            for i, (g1, g2) in enumerate(contact.geom.tolist()):
+                leg = legs.get(g1, legs.get(g2))
+                if leg is not None:
+                    if frames is None:
+                        frames = contact.frame[:, 2].tolist()
+                    mujoco.mj_contactForce(self.model, d, i, self._wrench)
+                    # normal force along the contact frame's first axis, projected on world z
+                    fz[leg] += abs(float(self._wrench[0]) * frames[i])
+                elif (g1, g2) in self._trunk_floor:
+                    touches = True
+        values = [px, py, pz, roll, pitch, yaw, c * vx + s * vy, -s * vx + c * vy, vz,
+                  R6 * wx + R7 * wy + R8 * wz, pz, *fz, 1.0 if touches else 0.0]
+        if out is not None:
+            out[:] = values
         return values
 
     def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> None:
@@ -373,5 +370,7 @@ class Scalf3Plant:
     def truth(self) -> Truth:
         """Ground truth now (not for the controller)."""
         v = self.truth_values()
-        return Truth(rpy=np.array(v[3:6]), p_W=np.array(v[0:3]), v_H=np.array(v[6:9]),
-                     yaw_rate=v[9], height=v[10], fz=np.array(v[11:15]))
+        T = TRUTH.slice
+        return Truth(rpy=np.array(v[T("rpy")]), p_W=np.array(v[T("p_W")]),
+                     v_H=np.array(v[T("v_H")]), yaw_rate=v[TRUTH.index("yaw_rate")],
+                     height=v[TRUTH.index("height")], fz=np.array(v[T("fz")]))

@@ -187,23 +187,25 @@ def run_loop(cfg: ScenarioConfig, plant: PlantBackend, controller: ControllerBac
     perf = time.perf_counter
     stopped = False
     t = plant.time
+    read_sensors, advance, truth_into = plant.sensors, plant.advance, plant.truth_into
+    extra_into, control = plant.extra_truth_into, controller.step
     try:
         for k in range(n_ticks):
             command = command_at(t)
-            sensors = plant.sensors()
+            sensors = read_sensors()
             if faulty:
                 sensors = inject_sensor_faults(sensors, t, faults)
             while qp_failures and t >= qp_failures[0]:
                 controller.inject_qp_failure()
                 qp_failures.pop(0)
             c0 = perf()
-            tau = controller.step(sensors, command)
+            tau = control(sensors, command)
             c1 = perf()
-            plant.advance(tau, substeps)
+            advance(tau, substeps)
             c2 = perf()
             t_end = plant.time
-            truth = plant.truth_into(cur_truth)
-            plant.extra_truth_into(cur_extra, sensors)
+            truth = truth_into(cur_truth)
+            extra_into(cur_extra, sensors)
             est = controller.last_estimate
             cur_est[:] = est
             cur_loop[_T] = t_end
