@@ -53,7 +53,7 @@ import zipfile
 from pathlib import Path
 from typing import Any, NoReturn
 
-from scalf_casadi.cli_common import RunFailure, UsageError
+from scalf_casadi.cli_common import LOG, RunFailure, UsageError, setup_logging
 from scalf_casadi.cli_common import one_line as _one_line  # the shared helpers, old names
 from scalf_casadi.cli_common import prepare_out_dir as _prepare_out_dir
 from scalf_casadi.cli_common import summary as _summary
@@ -296,8 +296,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     print(f"scalf bench: {cfg.name}, {m['sim_time_s']:.1f} s simulated, {log.n} controller ticks "
           f"at {cfg.controller.rate_hz:g} Hz, {n_solves} MPC solves")
     if m["fell"] or not m["completed"]:
-        print(f"warning: the run did not complete ({log.meta.get('reason', 'no reason given')}); "
-              "the timings cover a partial run")
+        LOG.warning(f"the run did not complete ({log.meta.get('reason', 'no reason given')}); "
+                    "the timings cover a partial run")
     print(_table(("quantity", "value", "reference", "ratio", ""),
                  _bench_rows(m, cfg, log.n, log.meta.get("cpu_time_s"))))
     if getattr(args, "fmu", False):  # the same run co-simulated as FMUs (cli_fmu.py)
@@ -380,8 +380,7 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
     try:
         rep = build_export(res.folder)
     except CompilerNotFound as e:
-        print(f"scalf: warning: {_one_line(e)}; the folder is written but not built",
-              file=sys.stderr)
+        LOG.warning(f"{_one_line(e)}; the folder is written but not built")
         return 0
     except RuntimeError as e:
         raise RunFailure(f"building or checking {res.folder} failed: {_one_line(e)}") from None
@@ -409,8 +408,8 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     _prepare_out_dir(out)
     written = plot_run(log, out, name=_log_name(path))
     if "parts" in log.meta:
-        print(f"read {log.meta['parts']} parts of an unfinished run ({log.n} ticks, "
-              f"{log.meta.get('reason', '')})")
+        LOG.info(f"read {log.meta['parts']} parts of an unfinished run ({log.n} ticks, "
+                 f"{log.meta.get('reason', '')})")
     print(f"wrote {', '.join(p.name for p in written)} to {out}/")
     return 0
 
@@ -441,7 +440,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         raise RunFailure(f"the reproduction needs dask[distributed] ({_one_line(e)})") from None
     try:
         reproduce(out, workers=args.workers, scheduler=args.scheduler,
-                  progress=not args.quiet, log=None if args.quiet else print,
+                  progress=not args.quiet, log=None if args.quiet else LOG.info,
                   quick=args.quick, columns=tuple(args.columns), seeds=tuple(args.seeds))
     except KeyboardInterrupt:
         raise RunFailure("interrupted", code=130) from None
@@ -588,18 +587,20 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the ``scalf`` command line; returns the exit code."""
+    """Run the ``scalf`` command line; returns the exit code. Status messages and errors go to
+    stderr through ``logging`` (``cli_common.setup_logging``)."""
+    setup_logging()
     try:
         args = _parser().parse_args(argv)
         return args.func(args)
     except (ConfigError, UsageError) as e:
-        print(f"scalf: error: {_one_line(e)}", file=sys.stderr)
+        LOG.error(_one_line(e))
         return 2
     except RunFailure as e:
-        print(f"scalf: error: {_one_line(e)}", file=sys.stderr)
+        LOG.error(_one_line(e))
         return e.code
     except KeyboardInterrupt as e:  # outside a run's own handling, e.g. while loading
-        print(f"scalf: error: {_one_line(e) if str(e) else 'interrupted'}", file=sys.stderr)
+        LOG.error(_one_line(e) if str(e) else "interrupted")
         return 128 + getattr(e, "signum", 2)
 
 

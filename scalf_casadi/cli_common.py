@@ -1,13 +1,58 @@
 """What the command-line modules share (``cli.py`` and ``cli_fmu.py`` both import it): the
-errors that carry an exit code, one-line messages, the output folder, the run's result files and
-the summary.
+errors that carry an exit code, one-line messages, status output, the output folder, the run's
+result files and the summary.
+
+Status output (notes, warnings, progress messages, errors) goes through the ``logging`` module,
+logger ``scalf_casadi`` (:data:`LOG`), to stderr: a note as it is, a warning as
+``scalf: warning: ...``, an error as ``scalf: error: ...`` (:func:`setup_logging`, called by
+``cli.main``). What a command produces (tables, summaries, the files it wrote) is printed on
+stdout.
 """
 
 from __future__ import annotations
 
+import logging
+import sys
 import tempfile
 from pathlib import Path
 from typing import Any
+
+
+LOG = logging.getLogger("scalf_casadi")
+"""The package's logger; the command line shows its INFO and above on stderr."""
+
+
+class _StderrHandler(logging.StreamHandler):
+    """Writes to whatever ``sys.stderr`` is at the time of the record (tests swap it)."""
+
+    @property  # type: ignore[override]
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value) -> None:
+        pass
+
+
+class _Formatter(logging.Formatter):
+    def format(self, record: logging.LogRecord) -> str:
+        msg = record.getMessage()
+        if record.levelno >= logging.ERROR:
+            return f"scalf: error: {msg}"
+        if record.levelno >= logging.WARNING:
+            return f"scalf: warning: {msg}"
+        return msg
+
+
+def setup_logging(level: int = logging.INFO) -> None:
+    """Show the package's status messages of ``level`` and above on stderr (once per process;
+    a second call only sets the level)."""
+    if not any(isinstance(h, _StderrHandler) for h in LOG.handlers):
+        handler = _StderrHandler()
+        handler.setFormatter(_Formatter())
+        LOG.addHandler(handler)
+        LOG.propagate = False
+    LOG.setLevel(level)
 
 
 class UsageError(Exception):

@@ -10,11 +10,14 @@ the FMU's last logged message.
 from __future__ import annotations
 
 import ctypes
+import logging
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+_LOG = logging.getLogger(__name__)
 
 
 class FmuError(RuntimeError):
@@ -34,7 +37,7 @@ class FmuInstance:
     Args:
         path: the ``.fmu``.
         instance_name: FMI instance name.
-        echo: also print the FMU's messages.
+        echo: also pass the FMU's messages to ``logging`` (logger ``scalf_casadi.fmu.runner``).
     """
 
     def __init__(self, path: Path | str, instance_name: str | None = None,
@@ -62,8 +65,10 @@ class FmuInstance:
         m = LogMessage(int(status), (category or b"").decode(errors="replace"),
                        (message or b"").decode(errors="replace"))
         self.messages.append(m)
-        if self._echo:
-            print(f"[{self.name}] {m.category}: {m.message}")
+        if self._echo:  # FMI status 0 ok, 1 warning, 2 discard, 3 error, 4 fatal
+            level = logging.INFO if m.status == 0 else logging.WARNING if m.status < 3 \
+                else logging.ERROR
+            _LOG.log(level, f"[{self.name}] {m.category}: {m.message}")
 
     def _init_fmi2(self) -> None:
         from fmpy import calloc, free

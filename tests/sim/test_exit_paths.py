@@ -95,7 +95,7 @@ def test_a_killed_run_leaves_parts_that_plot(tmp_path):
     assert log.n >= 2000 and log.meta["completed"] is False
     assert log.meta["reason"].startswith("the run ended without writing its log")
     p = _replot(out, tmp_path / "replot")  # the run's folder works as well
-    assert "parts of an unfinished run" in p.stdout
+    assert "parts of an unfinished run" in p.stderr  # a status note (logging, stderr)
 
 
 def test_a_fall_is_not_completed_and_says_fell(tmp_path):
