@@ -827,6 +827,7 @@ class Controller:
         self._actuate_fn, self._actuate_ptrs = act.raw_call
         self._u0_set = True  # zero u0 and solved before the first tick
         self.last_estimate = sense.outputs[4]
+        self.step = self._step_chained  # the hot path without the dispatch (same signature)
         return True
 
     @property

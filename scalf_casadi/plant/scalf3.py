@@ -136,6 +136,14 @@ class Scalf3Plant:
         self._xmat_z = self.data.xmat[self.trunk_id, 6:9]
         self._trunk_floor = {(self.trunk_geom, self.floor_geom), (self.floor_geom, self.trunk_geom)}
         self._sensordata = self.data.sensordata
+        mujoco.mj_forward(m, self.data)
+        level = (m.geom_type[self.floor_geom] == mujoco.mjtGeom.mjGEOM_PLANE
+                 and np.array_equal(self.data.geom_xmat[self.floor_geom], np.eye(3).ravel()))
+        # Foot-floor contact pairs -> leg, where the floor is a level plane: the contact normal
+        # (frame[0:3]) is then exactly world z, and its z component 1.
+        self._leg_on_floor = ({pair: leg for g, leg in self._leg_of_geom.items()
+                               for pair in ((g, self.floor_geom), (self.floor_geom, g))}
+                              if level else {})
         self._ctrl = self.data.ctrl
         self._actuator_force = self.data.actuator_force
         self._extra_done: np.ndarray | None = None
@@ -212,21 +220,20 @@ class Scalf3Plant:
         removal) are applied at the time the step starts. With actuator dynamics ``tau`` is the
         command and the joint receives the actuator's output (:attr:`actuator_torque`).
         """
-        if self.actuators is None:
-            self._ctrl[self._ctrl_index] = tau
-        else:
-            self._ctrl[self._ctrl_index] = self.actuators.step(tau)
-        for event in self._events:
-            event.update(self.data)
-        mujoco.mj_step(self.model, self.data)
-        if self.sensor_errors is not None:
-            self.sensor_errors.advance()
-        self._noise_sample = None
+        self.advance(tau, 1)
 
     def advance(self, tau: np.ndarray, substeps: int) -> None:
         """:meth:`step` ``substeps`` times with the same torques (one controller tick)."""
+        model, data, ctrl, index = self.model, self.data, self._ctrl, self._ctrl_index
+        actuators, errors, events = self.actuators, self.sensor_errors, self._events
         for _ in range(substeps):
-            self.step(tau)
+            ctrl[index] = tau if actuators is None else actuators.step(tau)
+            for event in events:
+                event.update(data)
+            mujoco.mj_step(model, data)
+            if errors is not None:
+                errors.advance()
+        self._noise_sample = None
 
     @property
     def realistic(self) -> bool:
@@ -325,14 +332,20 @@ class Scalf3Plant:
             contact = d.contact  # a list of the ncon active contacts
             legs = self._leg_of_geom
             frames = None
+            on_floor, wrench, model = self._leg_on_floor, self._wrench, self.model
             for i, (g1, g2) in enumerate(contact.geom.tolist()):
+                leg = on_floor.get((g1, g2))
+                if leg is not None:  # a foot on the level floor: the normal is world z exactly
+                    mujoco.mj_contactForce(model, d, i, wrench)
+                    fz[leg] += abs(float(wrench[0]))
+                    continue
                 leg = legs.get(g1, legs.get(g2))
                 if leg is not None:
                     if frames is None:
                         frames = contact.frame[:, 2].tolist()
-                    mujoco.mj_contactForce(self.model, d, i, self._wrench)
+                    mujoco.mj_contactForce(model, d, i, wrench)
                     # normal force along the contact frame's first axis, projected on world z
-                    fz[leg] += abs(float(self._wrench[0]) * frames[i])
+                    fz[leg] += abs(float(wrench[0]) * frames[i])
                 elif (g1, g2) in self._trunk_floor:
                     touches = True
         values = [px, py, pz, roll, pitch, yaw, c * vx + s * vy, -s * vx + c * vy, vz,
