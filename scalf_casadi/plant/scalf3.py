@@ -354,12 +354,14 @@ class Scalf3Plant:
             out[:] = values
         return values
 
-    def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> None:
+    def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> bool:
         """Write the ``signals.TRUTH_EXTRA`` blocks into ``out``: the true CoM [c_x, c_y] (B, m)
         and payload (kg) always; on a realistic plant also the actuator torques, the torques
-        the controller read (``sensors``' tau block) and the IMU biases (else left alone)."""
+        the controller read (``sensors``' tau block) and the IMU biases (else left alone).
+        Returns True when nothing of it can change any more (no payload, no moving load, legs
+        not counted, not realistic)."""
         if out is self._extra_done:  # nothing moved since the last call into this buffer
-            return
+            return True
         if self._com_cache is None:
             com = self.true_com_B()
             if self._com_constant:
@@ -371,6 +373,7 @@ class Scalf3Plant:
         realistic = self._realistic
         if self._com_cache is not None and self.payload is None and not realistic:
             self._extra_done = out  # constant from now on: the next calls return at once
+            return True
         if realistic:
             out[_EXTRA_TAU_ACT] = self._actuator_force[self._ctrl_index]
             if sensors is not None:
@@ -379,6 +382,7 @@ class Scalf3Plant:
                 out[_EXTRA_BIASES] = self.sensor_errors.biases
             else:
                 out[_EXTRA_BIASES] = 0.0
+        return False
 
     def truth(self) -> Truth:
         """Ground truth now (not for the controller)."""

@@ -54,9 +54,10 @@ class PlantBackend(Protocol):
         """Write the ground truth now into ``out`` (TRUTH.size,) and return it (``out`` or
         the same values as floats)."""
 
-    def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> None:
+    def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> bool:
         """Write what it knows of TRUTH_EXTRA into ``out`` (TRUTH_EXTRA.size,; rest unchanged).
-        The loop hands the same buffer every tick: a plant may skip rewriting constants."""
+        Returns True when what it wrote stays constant for the rest of the run: the loop, which
+        hands the same buffer every tick, then stops calling it."""
 
 
 class ControllerBackend(Protocol):
@@ -187,6 +188,7 @@ def run_loop(cfg: ScenarioConfig, plant: PlantBackend, controller: ControllerBac
     perf = time.perf_counter
     stopped = False
     t = plant.time
+    last_command = None
     read_sensors, advance, truth_into = plant.sensors, plant.advance, plant.truth_into
     extra_into, control = plant.extra_truth_into, controller.step
     try:
@@ -205,11 +207,14 @@ def run_loop(cfg: ScenarioConfig, plant: PlantBackend, controller: ControllerBac
             c2 = perf()
             t_end = plant.time
             truth = truth_into(cur_truth)
-            extra_into(cur_extra, sensors)
+            if extra_into is not None and extra_into(cur_extra, sensors):
+                extra_into = None
             est = controller.last_estimate
             cur_est[:] = est
             cur_loop[_T] = t_end
-            cur_cmd[:] = command
+            if command is not last_command:  # the schedule hands one array while constant
+                cur_cmd[:] = command
+                last_command = command
             cur_tau[:] = tau
             cur_forces[:] = controller.forces
             cur_loop[_TICK_US] = (c1 - c0) * 1e6

@@ -96,10 +96,12 @@ class FmuPlant:
         out[:] = self._truth_buf
         return self._truth_buf
 
-    def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> None:
-        """The configured CoM and no payload (the plant FMU has neither payload nor load)."""
+    def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> bool:
+        """The configured CoM and no payload (the plant FMU has neither payload nor load):
+        constant (True)."""
         out[self._extra_com] = self._com
         out[self._extra_m] = 0.0
+        return True
 
 
 class FmuController:
