@@ -41,7 +41,8 @@ TRUTH_EXTRA = Layout("truth_extra", [
           "the whole robot), relative to the trunk centre, B"),
     Field("m_pyl", 1, "kg", "payload on the robot"),
     Field("tau_actuator", N_JOINTS, "N m", "true actuator torque in the tick's last plant step"),
-    Field("tau_measured", N_JOINTS, "N m", "joint torques the controller read (the torque sensors)"),
+    Field("tau_measured", N_JOINTS, "N m",
+          "joint torques the controller read (the torque sensors)"),
     Field("gyro_bias", 3, "rad/s", "true gyro bias, B axes"),
     Field("accel_bias", 3, "m/s^2", "true accelerometer bias, B axes"),
 ])

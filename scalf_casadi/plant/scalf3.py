@@ -32,7 +32,8 @@ from scalf_casadi.plant.sensing import SensorErrors, has_errors
 from scalf_casadi.signals import SENSORS, TRUTH, TRUTH_EXTRA
 
 _EXTRA_COM, _EXTRA_M_PYL = TRUTH_EXTRA.slice("com"), TRUTH_EXTRA.slice("m_pyl")
-_EXTRA_TAU_ACT, _EXTRA_TAU_MEAS = TRUTH_EXTRA.slice("tau_actuator"), TRUTH_EXTRA.slice("tau_measured")
+_EXTRA_TAU_ACT = TRUTH_EXTRA.slice("tau_actuator")
+_EXTRA_TAU_MEAS = TRUTH_EXTRA.slice("tau_measured")
 _EXTRA_GYRO, _EXTRA_ACC = TRUTH_EXTRA.slice("gyro_bias"), TRUTH_EXTRA.slice("accel_bias")
 _SENSOR_TAU = SENSORS.slice("tau")
 _TRUTH_FZ = TRUTH.slice("fz")

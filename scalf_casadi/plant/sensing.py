@@ -48,6 +48,7 @@ BLOCK_STEPS = 1000
 
 _QUAT, _GYRO, _ACC = SENSORS.slice("quat"), SENSORS.slice("gyro"), SENSORS.slice("acc")
 _Q, _DQ, _TAU = SENSORS.slice("q"), SENSORS.slice("dq"), SENSORS.slice("tau")
+_IDENTITY_QUAT = np.array([1.0, 0.0, 0.0, 0.0])
 
 
 def has_errors(cfg: SensorConfig) -> bool:
@@ -85,6 +86,7 @@ class SensorErrors:
         self._walk_std = np.repeat([c.gyro_bias_walk * math.sqrt(dt),            # rad/s
                                     c.accel_bias_walk * math.sqrt(dt)], 3)       # m/s^2
         self._counts_per_rad = 1.0 / c.encoder_resolution if c.encoder_resolution > 0 else 0.0
+        self._q_tmp = np.zeros(_Q.stop - _Q.start)
         self.reset()
 
     def reset(self) -> None:
@@ -137,10 +139,13 @@ class SensorErrors:
         """The measured frame (SENSORS.size,) from the exact ``frame`` (modified in place)."""
         c = self.cfg
         frame += self._offset[self._k]
-        if c.encoder_resolution > 0:
-            frame[_Q] = c.encoder_resolution * np.rint(frame[_Q] * self._counts_per_rad)
+        if c.encoder_resolution > 0:  # res * rint(q / res), in place
+            q, tmp = frame[_Q], self._q_tmp
+            np.multiply(q, self._counts_per_rad, out=tmp)
+            np.rint(tmp, out=tmp)
+            np.multiply(c.encoder_resolution, tmp, out=q)
         if not c.orientation:
-            frame[_QUAT] = (1.0, 0.0, 0.0, 0.0)
+            frame[_QUAT] = _IDENTITY_QUAT
         if not c.joint_velocity:
             frame[_DQ] = 0.0
         return frame

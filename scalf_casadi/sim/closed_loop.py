@@ -125,7 +125,8 @@ Observer = Callable[[Tick], "bool | None"]
 _ROW_LOOP, _ROW_TRUTH = ROW.slice("loop"), ROW.slice("truth")
 _ROW_EXTRA, _ROW_EST = ROW.slice("extra"), ROW.slice("estimate")
 _T, _CMD, _TAU = LOOP.index("t"), LOOP.slice("command"), LOOP.slice("tau")
-_FORCES, _TICK_US, _PLANT_US = LOOP.slice("force_cmd_W"), LOOP.index("tick_us"), LOOP.index("plant_us")
+_FORCES = LOOP.slice("force_cmd_W")
+_TICK_US, _PLANT_US = LOOP.index("tick_us"), LOOP.index("plant_us")
 
 
 def substeps_of(cfg: ScenarioConfig) -> int:
@@ -227,7 +228,8 @@ def run_loop(cfg: ScenarioConfig, plant: PlantBackend, controller: ControllerBac
                     solves_us.append(solve_s * 1e6)
                 log.n += 1
             if observers:
-                tick.k, tick.t, tick.t_end, tick.command, tick.sensors = k, t, t_end, command, sensors
+                tick.k, tick.t, tick.t_end = k, t, t_end
+                tick.command, tick.sensors = command, sensors
                 tick.tau, tick.estimate, tick.truth = tau, est, cur_truth
                 tick.solved = solve_s is not None
                 tick.mpc_input = controller.last_mpc_input if tick.solved else None

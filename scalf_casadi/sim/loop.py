@@ -12,7 +12,8 @@ from collections.abc import Callable
 
 from scalf_casadi.config import ScenarioConfig
 from scalf_casadi.plant.scalf3 import Scalf3Plant
-from scalf_casadi.sim.closed_loop import CHECKPOINT_S, SimulationError, run_loop
+from scalf_casadi.sim.backends import python_backends
+from scalf_casadi.sim.closed_loop import CHECKPOINT_S, SimulationError, run_loop, substeps_of
 from scalf_casadi.sim.command import applied_command
 from scalf_casadi.sim.exits import FALL_HEIGHT_M, FALL_TILT_RAD
 from scalf_casadi.sim.log import RunLog
@@ -40,13 +41,16 @@ def simulate(cfg: ScenarioConfig, progress: bool = False,
     Raises:
         SimulationError: on an unexpected exception, carrying the partial log.
     """
-    from scalf_casadi.sim.backends import python_backends
-    from scalf_casadi.sim.closed_loop import substeps_of
-
     plant, controller = python_backends(cfg)
     substeps = substeps_of(cfg)
     log = RunLog(capacity=int(round(cfg.duration / (substeps * cfg.plant.timestep))))
     log.meta.update(plant_realism=bool(plant.realistic))  # the realism channels stay NaN if not
-    observers = [] if observer is None else [lambda tick: observer(plant)]
-    return run_loop(cfg, plant, controller, log, observers, progress=cfg.name if progress else None,
-                    checkpoint=checkpoint, substeps=substeps)
+    observers = []
+    if observer is not None:
+        def watch(tick) -> None:  # the plant observer never stops the run
+            observer(plant)
+
+        observers.append(watch)
+    return run_loop(cfg, plant, controller, log, observers,
+                    progress=cfg.name if progress else None, checkpoint=checkpoint,
+                    substeps=substeps)
