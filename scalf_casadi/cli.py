@@ -49,11 +49,15 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 import zipfile
 from pathlib import Path
 from typing import Any, NoReturn
 
+from scalf_casadi.cli_common import LOG, RunFailure, UsageError, setup_logging
+from scalf_casadi.cli_common import one_line as _one_line  # the shared helpers, old names
+from scalf_casadi.cli_common import prepare_out_dir as _prepare_out_dir
+from scalf_casadi.cli_common import summary as _summary
+from scalf_casadi.cli_common import write_results as _write_results
 from scalf_casadi.config import ConfigError, load_scenario, scenario_names, to_toml
 from scalf_casadi.report.experiments import COLUMNS, SEEDS
 
@@ -67,18 +71,6 @@ BENCH_SCENARIO = "trot-in-place"
 BENCH_DURATION_S = 10.0
 
 
-class UsageError(Exception):
-    """Bad input that is not a configuration value (exit code 2)."""
-
-
-class RunFailure(Exception):
-    """The run could not be carried out (one line on stderr, exit ``code``)."""
-
-    def __init__(self, message: str, code: int = 1) -> None:
-        super().__init__(message)
-        self.code = code
-
-
 class _Parser(argparse.ArgumentParser):
     """An argparse parser whose errors are one line (raised, reported by :func:`main`)."""
 
@@ -86,27 +78,8 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see '{self.prog} --help')")
 
 
-def _one_line(e: BaseException) -> str:
-    text = " ".join(str(e).split())
-    return text or type(e).__name__
-
-
 # --------------------------------------------------------------------------------------------
 # Helpers
-
-
-def _prepare_out_dir(path: Path) -> Path:
-    """Create ``path`` if needed and check a file can be written there."""
-    if path.exists() and not path.is_dir():
-        raise UsageError(f"output folder '{path}' is a file (give a folder to write into)")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=path, prefix=".scalf-write-test-"):
-            pass
-    except OSError as e:
-        raise UsageError(f"output folder '{path}' is not writable "
-                         f"({e.strerror or _one_line(e)})") from None
-    return path
 
 
 def _import_simulate() -> Any:
@@ -122,63 +95,6 @@ def _output_names() -> tuple[str, ...]:
     from scalf_casadi.report.plots import PLOT_FILES, REALISM_PLOT_FILES
     return ("config.toml", "log.npz", "metrics.json", *PLOT_FILES, *REALISM_PLOT_FILES,
             "video.mp4", "snapshots.png")
-
-
-def _write_results(log: Any, cfg: Any, out: Path, strict: bool = True) -> tuple[dict | None, list]:
-    """Write log.npz, metrics.json and the plots; returns (metrics, failures).
-
-    With ``strict=False`` (a partial log after a failure) every step is attempted and failures
-    are collected instead of raised.
-    """
-    from scalf_casadi.report.plots import plot_run
-    from scalf_casadi.report.run_report import write_run_report
-    from scalf_casadi.sim.metrics import compute_metrics, write_metrics
-
-    metrics = None
-    failures = []
-
-    def attempt(what: str, fn: Any) -> Any:
-        if strict:
-            return fn()
-        try:
-            return fn()
-        except Exception as e:  # noqa: BLE001 - partial results: keep going, report at the end
-            failures.append(f"{what}: {_one_line(e)}")
-            return None
-
-    attempt("log.npz", lambda: log.save(out / "log.npz"))
-    metrics = attempt("metrics", lambda: compute_metrics(log, cfg))
-    if metrics is not None:
-        attempt("metrics.json", lambda: write_metrics(metrics, out / "metrics.json"))
-    attempt("plots", lambda: plot_run(log, out, name=cfg.name))
-    if metrics is not None:
-        attempt("report.md", lambda: write_run_report(metrics, cfg, out))
-    return metrics, failures
-
-
-def _fmt(x: Any, spec: str = ".2f") -> str:
-    return "n/a" if x is None else format(float(x), spec)
-
-
-def _summary(m: dict, cfg: Any, out: Path) -> str:
-    status = (f"FELL at {_fmt(m['fall_time_s'])} s" if m["fell"] else
-              "completed, no fall" if m["completed"] else "stopped early, no fall")
-    vx, vy = m["velocity_mps"]["mean"]
-    cx, cy, cw = cfg.command.velocity
-    ex, ey = m["velocity_mps"]["rms_error"]
-    lines = [
-        f"{m['scenario']}: {_fmt(m['sim_time_s'], '.1f')} s simulated, {status}",
-        f"  roll rms {_fmt(m['roll_deg']['rms'])} deg (max {_fmt(m['roll_deg']['max_abs'])}), "
-        f"pitch rms {_fmt(m['pitch_deg']['rms'])} deg (max {_fmt(m['pitch_deg']['max_abs'])})",
-        f"  mean velocity [{_fmt(vx)}, {_fmt(vy)}] m/s for command [{cx:.2f}, {cy:.2f}] "
-        f"(rms error [{_fmt(ex)}, {_fmt(ey)}]); yaw rate {_fmt(m['yaw_rate_radps']['mean'])} "
-        f"rad/s for {cw:.2f}",
-        f"  real-time factor {_fmt(m['real_time_factor'], '.1f')}x "
-        f"(wall {_fmt(m['wall_time_s'])} s); MPC solve median "
-        f"{_fmt(m['mpc_solve_us']['median'], '.0f')} us",
-        f"  results in {out}/ (config.toml, log.npz, metrics.json, *.png)",
-    ]
-    return "\n".join(lines)
 
 
 # --------------------------------------------------------------------------------------------
@@ -308,7 +224,8 @@ def _keep_partial(exc: BaseException, cfg: Any, out: Path, stream: Any, recorder
                      code=code) from None
 
 
-def _bench_rows(m: dict, cfg: Any) -> list[tuple[str, ...]]:
+def _bench_rows(m: dict, cfg: Any, n_ticks: int = 0, cpu_s: float | None = None
+                ) -> list[tuple[str, ...]]:
     """Rows (quantity, value, reference, ratio, verdict) of the bench table."""
     tick_period_us = 1e6 / cfg.controller.rate_hz
     step_us = 1e6 * cfg.plant.timestep
@@ -324,6 +241,10 @@ def _bench_rows(m: dict, cfg: Any) -> list[tuple[str, ...]]:
         return "ok" if ok else "MISSED"
 
     mpc, tick, plant = m["mpc_solve_us"], m["controller_tick_us"], m["plant_step_us"]
+    # The whole loop's time per tick: wall time, and this process's CPU time (what the loop
+    # costs when other processes share the cores).
+    wall_tick = 1e6 * m["wall_time_s"] / max(n_ticks, 1)
+    cpu_tick = 1e6 * cpu_s / max(n_ticks, 1) if cpu_s is not None else float("nan")
     rows = [
         ("MPC solve, median", us(mpc["median"]), f"budget {MPC_BUDGET_US:.0f} us",
          ratio(mpc["median"], MPC_BUDGET_US, "budget"), verdict(mpc["median"] <= MPC_BUDGET_US)),
@@ -335,6 +256,10 @@ def _bench_rows(m: dict, cfg: Any) -> list[tuple[str, ...]]:
          ratio(tick["p99"], tick_period_us, "period"), ""),
         ("MuJoCo step, median", us(plant["median"]), f"physics step {step_us:.0f} us",
          f"{step_us / plant['median']:.1f} x real time", ""),
+        ("closed-loop tick (wall)", us(wall_tick), "MuJoCo step, median",
+         f"{wall_tick / plant['median']:.2f} x step", ""),
+        ("closed-loop tick (CPU)", us(cpu_tick), "MuJoCo step, median",
+         f"{cpu_tick / plant['median']:.2f} x step", ""),
         ("closed-loop real-time factor", f"{rtf:.1f} x", f"requirement {RTF_REQUIREMENT:.0f} x",
          ratio(rtf, RTF_REQUIREMENT, "requirement"), verdict(rtf >= RTF_REQUIREMENT)),
         ("", "", f"goal {RTF_GOAL:.0f} x", ratio(rtf, RTF_GOAL, "goal"),
@@ -371,10 +296,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     print(f"scalf bench: {cfg.name}, {m['sim_time_s']:.1f} s simulated, {log.n} controller ticks "
           f"at {cfg.controller.rate_hz:g} Hz, {n_solves} MPC solves")
     if m["fell"] or not m["completed"]:
-        print(f"warning: the run did not complete ({log.meta.get('reason', 'no reason given')}); "
-              "the timings cover a partial run")
+        LOG.warning(f"the run did not complete ({log.meta.get('reason', 'no reason given')}); "
+                    "the timings cover a partial run")
     print(_table(("quantity", "value", "reference", "ratio", ""),
-                 _bench_rows(m, cfg)))
+                 _bench_rows(m, cfg, log.n, log.meta.get("cpu_time_s"))))
     if getattr(args, "fmu", False):  # the same run co-simulated as FMUs (cli_fmu.py)
         from scalf_casadi.cli_fmu import bench_fmu
         bench_fmu(cfg, quiet=args.quiet)
@@ -455,8 +380,7 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
     try:
         rep = build_export(res.folder)
     except CompilerNotFound as e:
-        print(f"scalf: warning: {_one_line(e)}; the folder is written but not built",
-              file=sys.stderr)
+        LOG.warning(f"{_one_line(e)}; the folder is written but not built")
         return 0
     except RuntimeError as e:
         raise RunFailure(f"building or checking {res.folder} failed: {_one_line(e)}") from None
@@ -484,8 +408,8 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     _prepare_out_dir(out)
     written = plot_run(log, out, name=_log_name(path))
     if "parts" in log.meta:
-        print(f"read {log.meta['parts']} parts of an unfinished run ({log.n} ticks, "
-              f"{log.meta.get('reason', '')})")
+        LOG.info(f"read {log.meta['parts']} parts of an unfinished run ({log.n} ticks, "
+                 f"{log.meta.get('reason', '')})")
     print(f"wrote {', '.join(p.name for p in written)} to {out}/")
     return 0
 
@@ -516,7 +440,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         raise RunFailure(f"the reproduction needs dask[distributed] ({_one_line(e)})") from None
     try:
         reproduce(out, workers=args.workers, scheduler=args.scheduler,
-                  progress=not args.quiet, log=None if args.quiet else print,
+                  progress=not args.quiet, log=None if args.quiet else LOG.info,
                   quick=args.quick, columns=tuple(args.columns), seeds=tuple(args.seeds))
     except KeyboardInterrupt:
         raise RunFailure("interrupted", code=130) from None
@@ -663,18 +587,20 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the ``scalf`` command line; returns the exit code."""
+    """Run the ``scalf`` command line; returns the exit code. Status messages and errors go to
+    stderr through ``logging`` (``cli_common.setup_logging``)."""
+    setup_logging()
     try:
         args = _parser().parse_args(argv)
         return args.func(args)
     except (ConfigError, UsageError) as e:
-        print(f"scalf: error: {_one_line(e)}", file=sys.stderr)
+        LOG.error(_one_line(e))
         return 2
     except RunFailure as e:
-        print(f"scalf: error: {_one_line(e)}", file=sys.stderr)
+        LOG.error(_one_line(e))
         return e.code
     except KeyboardInterrupt as e:  # outside a run's own handling, e.g. while loading
-        print(f"scalf: error: {_one_line(e) if str(e) else 'interrupted'}", file=sys.stderr)
+        LOG.error(_one_line(e) if str(e) else "interrupted")
         return 128 + getattr(e, "signum", 2)
 
 

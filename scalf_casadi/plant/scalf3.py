@@ -29,7 +29,18 @@ from scalf_casadi.plant.noise import SensorNoise
 from scalf_casadi.plant.payload import Payload
 from scalf_casadi.plant.pendulum import Pendulum
 from scalf_casadi.plant.sensing import SensorErrors, has_errors
-from scalf_casadi.signals import SENSORS
+from scalf_casadi.signals import SENSORS, TRUTH, TRUTH_EXTRA
+
+_EXTRA_COM, _EXTRA_M_PYL = TRUTH_EXTRA.slice("com"), TRUTH_EXTRA.slice("m_pyl")
+_EXTRA_TAU_ACT = TRUTH_EXTRA.slice("tau_actuator")
+_EXTRA_TAU_MEAS = TRUTH_EXTRA.slice("tau_measured")
+_EXTRA_GYRO, _EXTRA_ACC = TRUTH_EXTRA.slice("gyro_bias"), TRUTH_EXTRA.slice("accel_bias")
+_SENSOR_TAU = SENSORS.slice("tau")
+_TRUTH_FZ = TRUTH.slice("fz")
+assert TRUTH.names == ("p_W", "rpy", "v_H", "yaw_rate", "height", "fz", "trunk_contact"), \
+    "Scalf3Plant.truth_into writes the TRUTH fields in this order"
+_EXTRA_BIASES = slice(_EXTRA_GYRO.start, _EXTRA_ACC.stop)
+assert _EXTRA_GYRO.stop == _EXTRA_ACC.start, "TRUTH_EXTRA: gyro_bias, then accel_bias"
 
 _SENSOR_BLOCKS = {
     "quat": ["imu_quat"],
@@ -100,6 +111,10 @@ class Scalf3Plant:
         for g in [*self.foot_geoms, self.floor_geom]:
             m.geom_friction[g, 0] = cfg.friction
         self.actuator_ids = np.array([m.actuator(name).id for name in ACTUATOR_NAMES])
+        ids = self.actuator_ids
+        contiguous = bool(np.all(np.diff(ids) == 1))
+        self._ctrl_index = slice(int(ids[0]), int(ids[-1]) + 1) if contiguous else ids
+        """Where ``JOINT_NAMES`` order sits in ``data.ctrl`` (a slice where it is contiguous)."""
         self.ctrl_range = m.actuator_ctrlrange[self.actuator_ids].copy()
         idx = np.empty(SENSORS.size, dtype=int)
         for block, names in _SENSOR_BLOCKS.items():
@@ -116,6 +131,24 @@ class Scalf3Plant:
         self.sensor_errors = (SensorErrors(cfg.sensors, cfg.timestep, limit, seed)
                               if has_errors(cfg.sensors) else None)
         self.data = mujoco.MjData(m)
+        # Views into MjData that stay valid for its life (MuJoCo never reallocates them).
+        self._qpos7 = self.data.qpos[0:7]
+        self._qvel6 = self.data.qvel[0:6]
+        self._xmat_z = self.data.xmat[self.trunk_id, 6:9]
+        self._trunk_floor = {(self.trunk_geom, self.floor_geom), (self.floor_geom, self.trunk_geom)}
+        self._sensordata = self.data.sensordata
+        mujoco.mj_forward(m, self.data)
+        level = (m.geom_type[self.floor_geom] == mujoco.mjtGeom.mjGEOM_PLANE
+                 and np.array_equal(self.data.geom_xmat[self.floor_geom], np.eye(3).ravel()))
+        # Foot-floor contact pairs -> leg, where the floor is a level plane: the contact normal
+        # (frame[0:3]) is then exactly world z, and its z component 1.
+        self._leg_on_floor = ({pair: leg for g, leg in self._leg_of_geom.items()
+                               for pair in ((g, self.floor_geom), (self.floor_geom, g))}
+                              if level else {})
+        self._ctrl = self.data.ctrl
+        self._actuator_force = self.data.actuator_force
+        self._extra_done: np.ndarray | None = None
+        self._realistic = self.realistic
         self.payload = Payload(dist.payload, m) if dist.has_payload else None
         self.moving_load = MovingLoad(dist.moving_load, m) if dist.has_moving_load else None
         self.pendulum = Pendulum(dist.pendulum, m, self.trunk_id) if dist.has_pendulum else None
@@ -126,6 +159,13 @@ class Scalf3Plant:
         self.reset()
         self.legs_in_com_truth = False
         """Whether :meth:`true_com_B` counts the legs (the prototype; see from_scenario)."""
+        self._com_cache: np.ndarray | None = None
+
+    @property
+    def _com_constant(self) -> bool:
+        """Whether nothing moves :meth:`true_com_B` (no payload, no moving load, legs not
+        counted): then it is computed once per run."""
+        return not self.legs_in_com_truth and self.payload is None and self.moving_load is None
 
     @classmethod
     def from_scenario(cls, cfg: ScenarioConfig) -> Scalf3Plant:
@@ -152,6 +192,8 @@ class Scalf3Plant:
         if self.sensor_errors is not None:
             self.sensor_errors.reset()
         self._noise_sample = None
+        self._com_cache = None
+        self._extra_done = None
         mujoco.mj_forward(self.model, self.data)
 
     def sensors(self) -> np.ndarray:
@@ -163,7 +205,7 @@ class Scalf3Plant:
         (:mod:`scalf_casadi.plant.noise`), drawn once per physics step: calls between two steps
         return the same frame.
         """
-        frame = self.data.sensordata[self._sensor_index]
+        frame = self._sensordata[self._sensor_index]
         if self.sensor_errors is not None:
             frame = self.sensor_errors.apply(frame)
         if self.noise is None:
@@ -179,15 +221,19 @@ class Scalf3Plant:
         removal) are applied at the time the step starts. With actuator dynamics ``tau`` is the
         command and the joint receives the actuator's output (:attr:`actuator_torque`).
         """
-        if self.actuators is None:
-            self.data.ctrl[self.actuator_ids] = tau
-        else:
-            self.data.ctrl[self.actuator_ids] = self.actuators.step(tau)
-        for event in self._events:
-            event.update(self.data)
-        mujoco.mj_step(self.model, self.data)
-        if self.sensor_errors is not None:
-            self.sensor_errors.advance()
+        self.advance(tau, 1)
+
+    def advance(self, tau: np.ndarray, substeps: int) -> None:
+        """:meth:`step` ``substeps`` times with the same torques (one controller tick)."""
+        model, data, ctrl, index = self.model, self.data, self._ctrl, self._ctrl_index
+        actuators, errors, events = self.actuators, self.sensor_errors, self._events
+        for _ in range(substeps):
+            ctrl[index] = tau if actuators is None else actuators.step(tau)
+            for event in events:
+                event.update(data)
+            mujoco.mj_step(model, data)
+            if errors is not None:
+                errors.advance()
         self._noise_sample = None
 
     @property
@@ -252,21 +298,7 @@ class Scalf3Plant:
 
     def foot_forces_z(self) -> np.ndarray:
         """Vertical contact force on each foot (4,), N (world z; flat floor)."""
-        d = self.data
-        fz = np.zeros(len(LEGS))
-        n = d.ncon
-        if n == 0:
-            return fz
-        geoms = d.contact.geom[:n]
-        frames = d.contact.frame[:n]
-        for i in range(n):
-            g1, g2 = geoms[i]
-            leg = self._leg_of_geom.get(g1, self._leg_of_geom.get(g2))
-            if leg is not None:
-                mujoco.mj_contactForce(self.model, d, i, self._wrench)
-                # normal force along the contact frame's first axis, projected on world z
-                fz[leg] += abs(self._wrench[0] * frames[i, 2])
-        return fz
+        return np.array(self.truth_values()[_TRUTH_FZ])
 
     def trunk_touches_floor(self) -> bool:
         """Whether the trunk box touches the floor (a fall; pendulum hits do not count)."""
@@ -277,18 +309,86 @@ class Scalf3Plant:
         return bool(np.any(((g[:, 0] == self.trunk_geom) & (g[:, 1] == self.floor_geom))
                            | ((g[:, 1] == self.trunk_geom) & (g[:, 0] == self.floor_geom))))
 
-    def truth(self) -> Truth:
-        """Ground truth now (not for the controller)."""
-        d = self.data
-        w, x, y, z = d.qpos[3:7]
+    def truth_values(self) -> list[float]:
+        """Ground truth now as floats in the order of ``signals.TRUTH`` (p_W, rpy, v_H,
+        yaw_rate, height, fz, trunk_contact); not for the controller."""
+        return self.truth_into(None)
+
+    def truth_into(self, out: np.ndarray | None) -> list[float]:
+        """Write :meth:`truth_values` into ``out`` (``signals.TRUTH.size``,; None: nowhere) and
+        return them. Float math on views of MjData and one pass over the contacts (the loop's
+        hot path: one call per tick)."""
+        px, py, pz, w, x, y, z = self._qpos7.tolist()
         roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
         pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
         yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
         c, s = math.cos(yaw), math.sin(yaw)
-        vx, vy, vz = d.qvel[0:3]
+        vx, vy, vz, wx, wy, wz = self._qvel6.tolist()
         # qvel[3:6] is the angular velocity in the body frame; yaw rate is its world z component.
-        R = d.xmat[self.trunk_id]
-        yaw_rate = float(R[6] * d.qvel[3] + R[7] * d.qvel[4] + R[8] * d.qvel[5])
-        return Truth(rpy=np.array([roll, pitch, yaw]), p_W=d.qpos[0:3].copy(),
-                     v_H=np.array([c * vx + s * vy, -s * vx + c * vy, vz]),
-                     yaw_rate=yaw_rate, height=float(d.qpos[2]), fz=self.foot_forces_z())
+        R6, R7, R8 = self._xmat_z.tolist()
+        fz = [0.0, 0.0, 0.0, 0.0]
+        touches = False
+        d = self.data
+        if d.ncon:
+            contact = d.contact  # a list of the ncon active contacts
+            legs = self._leg_of_geom
+            frames = None
+            on_floor, wrench, model = self._leg_on_floor, self._wrench, self.model
+            for i, (g1, g2) in enumerate(contact.geom.tolist()):
+                leg = on_floor.get((g1, g2))
+                if leg is not None:  # a foot on the level floor: the normal is world z exactly
+                    mujoco.mj_contactForce(model, d, i, wrench)
+                    fz[leg] += abs(float(wrench[0]))
+                    continue
+                leg = legs.get(g1, legs.get(g2))
+                if leg is not None:
+                    if frames is None:
+                        frames = contact.frame[:, 2].tolist()
+                    mujoco.mj_contactForce(model, d, i, wrench)
+                    # normal force along the contact frame's first axis, projected on world z
+                    fz[leg] += abs(float(wrench[0]) * frames[i])
+                elif (g1, g2) in self._trunk_floor:
+                    touches = True
+        values = [px, py, pz, roll, pitch, yaw, c * vx + s * vy, -s * vx + c * vy, vz,
+                  R6 * wx + R7 * wy + R8 * wz, pz, *fz, 1.0 if touches else 0.0]
+        if out is not None:
+            out[:] = values
+        return values
+
+    def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> bool:
+        """Write the ``signals.TRUTH_EXTRA`` blocks into ``out``: the true CoM [c_x, c_y] (B, m)
+        and payload (kg) always; on a realistic plant also the actuator torques, the torques
+        the controller read (``sensors``' tau block) and the IMU biases (else left alone).
+        Returns True when nothing of it can change any more (no payload, no moving load, legs
+        not counted, not realistic)."""
+        if out is self._extra_done:  # nothing moved since the last call into this buffer
+            return True
+        if self._com_cache is None:
+            com = self.true_com_B()
+            if self._com_constant:
+                self._com_cache = com
+        else:
+            com = self._com_cache
+        out[_EXTRA_COM] = com[:2]
+        out[_EXTRA_M_PYL] = self.true_payload_mass()
+        realistic = self._realistic
+        if self._com_cache is not None and self.payload is None and not realistic:
+            self._extra_done = out  # constant from now on: the next calls return at once
+            return True
+        if realistic:
+            out[_EXTRA_TAU_ACT] = self._actuator_force[self._ctrl_index]
+            if sensors is not None:
+                out[_EXTRA_TAU_MEAS] = sensors[_SENSOR_TAU]
+            if self.sensor_errors is not None:
+                out[_EXTRA_BIASES] = self.sensor_errors.biases
+            else:
+                out[_EXTRA_BIASES] = 0.0
+        return False
+
+    def truth(self) -> Truth:
+        """Ground truth now (not for the controller)."""
+        v = self.truth_values()
+        T = TRUTH.slice
+        return Truth(rpy=np.array(v[T("rpy")]), p_W=np.array(v[T("p_W")]),
+                     v_H=np.array(v[T("v_H")]), yaw_rate=v[TRUTH.index("yaw_rate")],
+                     height=v[TRUTH.index("height")], fz=np.array(v[T("fz")]))
