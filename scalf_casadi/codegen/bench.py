@@ -29,13 +29,20 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from scalf_casadi.codegen.build import load_functions
 from scalf_casadi.control.controller import Controller
-from scalf_casadi.control.mpc import FORCE_SCALE, STATUS_OK, MpcProblem, MpcSolver
+from scalf_casadi.control.mpc import (
+    FORCE_SCALE,
+    STATUS_OK,
+    MpcProblem,
+    MpcSolver,
+    fast_qp_function,
+)
 from scalf_casadi.model.state import MPC_INPUT, MPC_PARAMS
 
 MEDIAN_REQUIREMENT_US = 150.0
@@ -323,3 +330,158 @@ def verdict_lines(results: list[SolverResult]) -> list[str]:
         lines.append(f"generated C vs daqp (CasADi) from Python: "
                      f"{by['daqp (CasADi)'].median_us / c.median_us:.1f}x faster (median)")
     return lines
+
+
+# --------------------------------------------------------------------------------------------
+# Recorded QP sets (trot, pendulum, ...): recorded from closed-loop runs, or read from a fixture
+
+
+@dataclass(frozen=True)
+class QpSource:
+    """Where a set of QPs is recorded from.
+
+    Attributes:
+        scenario: scenario name (``scenarios/<name>.toml``).
+        overrides: ``KEY=VALUE`` overrides (e.g. the duration).
+        t_start: first controller time kept, s (e.g. just before an impact).
+    """
+
+    scenario: str
+    overrides: tuple[str, ...] = ()
+    t_start: float = 0.0
+
+
+@dataclass(frozen=True)
+class QpSet:
+    """Recorded MPC inputs of one run (the QPs are ``mpc_qp`` at them).
+
+    Attributes:
+        name: label of the set (its scenario).
+        inputs: (n, MPC_INPUT.size) ``mpc_input`` of every kept solve.
+        times: (n,) controller time of each, s.
+        params: (MPC_PARAMS.size,) ``mpc_params`` of the run.
+    """
+
+    name: str
+    inputs: np.ndarray
+    times: np.ndarray
+    params: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.inputs)
+
+
+#: ``scalf bench --solvers``: the trot QPs (no active constraint on recorded runs) and the
+#: pendulum QPs (an impact: about a third with active friction or force constraints).
+BENCH_SOURCES: dict[str, QpSource] = {
+    "trot": QpSource("trot-forward", ("duration=4.0",)),
+    "pendulum": QpSource("pendulum", ("duration=11.5",), t_start=7.9),
+}
+#: The fixture of ``tests/codegen/data/mpc_qps.txt`` (``scripts/record_qp_fixture.py``).
+FIXTURE_SOURCES: dict[str, QpSource] = {
+    "trot-forward": QpSource("trot-forward", ("duration=3.0",)),
+    "turn": QpSource("turn", ("duration=3.0",)),
+    "payload": QpSource("payload", ("duration=12.0",), t_start=9.8),
+    "pendulum": QpSource("pendulum", ("duration=11.5",), t_start=7.9),
+}
+
+
+def record_qp_set(name: str, source: QpSource, backend: str | None = None) -> QpSet:
+    """Run ``source`` in closed loop and keep the MPC inputs from ``t_start`` on.
+
+    Raises:
+        RuntimeError: the run fell or kept no solve.
+    """
+    from scalf_casadi.config import load_scenario
+    from scalf_casadi.sim.record import record_mpc_inputs
+
+    cfg = load_scenario(source.scenario, list(source.overrides))
+    rec = record_mpc_inputs(cfg, backend=backend)
+    keep = rec.times >= source.t_start
+    if rec.fell or not keep.any():
+        raise RuntimeError(f"recording {source.scenario}: "
+                           f"{'the run fell' if rec.fell else 'no MPC solve kept'}")
+    return QpSet(name, rec.inputs[keep], rec.times[keep], rec.params)
+
+
+def write_qp_sets(path, sets: Sequence[QpSet], header: Sequence[str] = ()) -> None:
+    """Write QP sets as text: ``params NAME v...`` once per set, then ``qp NAME t v...`` lines
+    (``%.17g``: read back bit for bit)."""
+    lines = [f"# {h}" for h in header]
+    lines += [f"# params NAME: {MPC_PARAMS.size} values of mpc_params (layout MPC_PARAMS); "
+              f"qp NAME t: controller time, s, then {MPC_INPUT.size} values of mpc_input "
+              "(layout MPC_INPUT)"]
+    fmt = lambda v: " ".join(f"{float(x):.17g}" for x in v)  # noqa: E731
+    for s in sets:
+        lines.append(f"params {s.name} {fmt(s.params)}")
+        lines += [f"qp {s.name} {t:.17g} {fmt(x)}" for t, x in zip(s.times, s.inputs)]
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def read_qp_sets(path) -> dict[str, QpSet]:
+    """The QP sets of a file written by :func:`write_qp_sets`, by name, in file order."""
+    params: dict[str, np.ndarray] = {}
+    rows: dict[str, list[tuple[float, np.ndarray]]] = {}
+    for line in Path(path).read_text().splitlines():
+        tok = line.split("#", 1)[0].split()
+        if not tok:
+            continue
+        if tok[0] == "params":
+            params[tok[1]] = np.array(tok[2:], dtype=float)
+        elif tok[0] == "qp":
+            rows.setdefault(tok[1], []).append((float(tok[2]), np.array(tok[3:], dtype=float)))
+        else:
+            raise ValueError(f"{path}: unknown line kind {tok[0]!r}")
+    out = {}
+    for name, r in rows.items():
+        inputs = np.array([x for _, x in r]).reshape(-1, MPC_INPUT.size)
+        if params[name].size != MPC_PARAMS.size:
+            raise ValueError(f"{path}: params of {name} has {params[name].size} values")
+        out[name] = QpSet(name, inputs, np.array([t for t, _ in r]), params[name])
+    return out
+
+
+@dataclass(frozen=True)
+class FastPathStats:
+    """What the fast path did on each QP of a set (evaluated on the numeric QP, kN).
+
+    Attributes:
+        path: (n,) 0 unconstrained optimum returned, 1 DAQP fallback.
+        n_active: (n,) active constraints at the optimum.
+        status: (n,) the fast path's status (0 solved).
+        max_violation: (n,) largest violation of a bound or friction row by the unconstrained
+            optimum -H^-1 g, kN (computed in numpy; <= 0: feasible).
+    """
+
+    path: np.ndarray
+    n_active: np.ndarray
+    status: np.ndarray
+    max_violation: np.ndarray
+
+    @property
+    def fallback_share(self) -> float:
+        return float(np.mean(self.path)) if len(self.path) else float("nan")
+
+
+def fast_path_stats(problem: MpcProblem, qps: QpSet) -> FastPathStats:
+    """Run the fast path's external on every QP of ``qps`` and check the unconstrained optimum
+    independently (numpy Cholesky)."""
+    qp = problem.qp_function()
+    fast = fast_qp_function(qp.sparsity_out("H"), qp.sparsity_out("A"))
+    s = FORCE_SCALE
+    path, nact, status, viol = [], [], [], []
+    for x in qps.inputs:
+        H, g, A, lba, uba, lbx, ubx = qp(x, qps.params)
+        Hs, gs = H * (s * s), g * s
+        b = [v / s for v in (lba, uba, lbx, ubx)]
+        _, st, p, na = fast(Hs, gs, A, *b)
+        path.append(int(p))
+        nact.append(int(na))
+        status.append(int(st))
+        xu = -np.linalg.solve(Hs.full(), gs.full().ravel())
+        ax = A.full() @ xu
+        lba_, uba_, lbx_, ubx_ = (v.full().ravel() for v in b)
+        with np.errstate(invalid="ignore"):
+            viol.append(float(np.max(np.concatenate([lbx_ - xu, xu - ubx_, lba_ - ax,
+                                                     ax - uba_]))))
+    return FastPathStats(np.array(path), np.array(nact), np.array(status), np.array(viol))

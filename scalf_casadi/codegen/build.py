@@ -25,6 +25,7 @@ import casadi as ca
 import numpy as np
 
 from scalf_casadi.config import REPO_ROOT
+from scalf_casadi.control.mpc import FAST_QP_INCLUDES, FAST_QP_NAME
 
 BUILD_DIR = Path(os.environ.get("SCALF_BUILD_DIR", REPO_ROOT / "build"))
 """Root of every generated artefact (ignored by git); ``SCALF_BUILD_DIR`` overrides it."""
@@ -59,10 +60,21 @@ def solver_link_flags() -> list[str]:
     return [f"-I{CASADI_DIR / 'include'}", f"-L{CASADI_DIR}", "-l:libdaqpstat.a", "-lm"]
 
 
+def _uses_fast_qp(functions: list[ca.Function]) -> bool:
+    return any(g.name() == FAST_QP_NAME for f in functions for g in [f, *f.find_functions()])
+
+
 def generate_c(name: str, functions: list[ca.Function], out_dir: Path) -> tuple[Path, Path]:
-    """Write ``name.c`` and ``name.h`` for ``functions`` into ``out_dir``."""
+    """Write ``name.c`` and ``name.h`` for ``functions`` into ``out_dir``.
+
+    The MPC's fast QP path is a CasADi external whose C body is copied into the file; its DAQP
+    headers (:data:`~scalf_casadi.control.mpc.FAST_QP_INCLUDES`) are added when it is present.
+    """
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": True, "casadi_real": "double",
                                          "casadi_int": "long long int"})
+    if _uses_fast_qp(functions):
+        for header in FAST_QP_INCLUDES:
+            gen.add_include(header)
     for f in functions:
         gen.add(f)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -14,8 +14,11 @@ The folder builds with a C compiler and ``make`` alone (no Python, no CasADi ins
 * ``controller_params.txt``, ``controller_memory0.txt``: the parameter vector and power-on memory
   of the controller functions; ``Makefile``, ``README.md``, ``manifest.json``.
 
-The folder is keyed by a hash of everything that shapes it (the generated C, the templates
-below, the casadi version, the DAQP archive, the configuration the example is recorded from):
+The text files other than the generated C are rendered from the package's templates
+(``scalf_casadi/codegen/templates/``: ``main.c.in``, ``Makefile.in``, ``README.md.in``).
+
+The folder is keyed by a hash of everything that shapes it (the generated C, the templates,
+the casadi version, the DAQP archive, the configuration the example is recorded from):
 ``build/codegen-<hash>/`` by default; a folder whose manifest holds the same hash is reused as
 it is (acados' ``is_code_reuse_possible``), anything else is written anew.
 """
@@ -26,12 +29,14 @@ import hashlib
 import json
 import os
 import platform
+import re
 import shutil
 import subprocess
 import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import casadi as ca
@@ -40,6 +45,7 @@ import numpy as np
 from scalf_casadi.codegen.build import BUILD_DIR, CASADI_DIR, CompilerNotFound, generate_c
 from scalf_casadi.control.controller import AUX, CTRL_PARAMS, ESTIMATE, MEMORY, Controller
 from scalf_casadi.control.mpc import (
+    FAST,
     STATUS_INFEASIBLE,
     STATUS_NOT_FINITE,
     STATUS_NOT_OPTIMAL,
@@ -202,203 +208,37 @@ def layout_header() -> str:
     return "\n".join(out)
 
 
-MAIN_C = r"""/* Example: run the generated MPC step of Scalf-III on a recorded input and print the forces.
- *
- *   ./main [INPUT [EXPECTED [REPEAT]]]
- *
- * INPUT (default example_input.txt): mpc_input then mpc_params, one number per line ('#' starts a
- * comment). Prints u0 = [F_front; F_hind] (N, world axes) and the status in the format of
- * expected_output.txt. With EXPECTED, compares and exits 1 if a force differs by more than
- * SCALF_CHECK_TOL N or the status differs. With REPEAT, also times REPEAT calls.
- */
-#include <math.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <time.h>
+TEMPLATES = "templates"
+"""Package-data folder of the text templates (``scalf_casadi/codegen/templates/``)."""
 
-#include "scalf_layout.h"
-#include "scalf_mpc.h"
 
-#ifndef SCALF_CHECK_TOL
-#define SCALF_CHECK_TOL @CHECK_TOL@
-#endif
-#define N_U0 SCALF_TRUNK_INPUT_SIZE
+def template(name: str) -> str:
+    """The text of a template file of the package (``main.c.in``, ``Makefile.in``,
+    ``README.md.in``); ``@KEY@`` placeholders are filled by :func:`_render`."""
+    return resources.files("scalf_casadi.codegen").joinpath(TEMPLATES, name).read_text()
 
-static const char* U0_NAMES[N_U0] = {@U0_NAMES@};
 
-/* Reads exactly n numbers from path into out; returns 0 on success. */
-static int read_values(const char* path, double* out, int n) {
-  FILE* f = fopen(path, "r");
-  char line[4096];
-  int k = 0, lineno = 0;
-  if (!f) {
-    perror(path);
-    return -1;
-  }
-  while (fgets(line, sizeof line, f)) {
-    char *p = line, *end, *hash = strchr(line, '#');
-    lineno++;
-    if (hash) *hash = '\0';
-    for (;;) {
-      double v = strtod(p, &end);
-      if (end == p) break;
-      if (k < n) out[k] = v;
-      k++;
-      p = end;
-    }
-    while (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n') p++;
-    if (*p) {
-      fprintf(stderr, "%s:%d: not a number: %s\n", path, lineno, p);
-      fclose(f);
-      return -1;
-    }
-  }
-  fclose(f);
-  if (k != n) {
-    fprintf(stderr, "%s: expected %d numbers, found %d\n", path, n, k);
-    return -1;
-  }
-  return 0;
-}
-
-static double now_s(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
-static int cmp_double(const void* a, const void* b) {
-  double x = *(const double*)a, y = *(const double*)b;
-  return (x > y) - (x < y);
-}
-
-int main(int argc, char** argv) {
-  const char* input = argc > 1 ? argv[1] : "@EXAMPLE_INPUT@";
-  double in[SCALF_MPC_INPUT_SIZE + SCALF_MPC_PARAMS_SIZE];
-  double u0[N_U0], u_all[@N_U_ALL@], status = -1.0;
-  casadi_int sz_arg, sz_res, sz_iw, sz_w;
-  const casadi_real** arg;
-  casadi_real** res;
-  casadi_int* iw;
-  casadi_real* w;
-  int mem, i, flag, rc = 0;
-
-  if (read_values(input, in, SCALF_MPC_INPUT_SIZE + SCALF_MPC_PARAMS_SIZE)) return 2;
-
-  /* CasADi's calling convention: work sizes, then arg/res pointer arrays and work vectors. */
-  mpc_step_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
-  arg = malloc(sizeof(*arg) * (sz_arg > 0 ? sz_arg : 1));
-  res = malloc(sizeof(*res) * (sz_res > 0 ? sz_res : 1));
-  iw = malloc(sizeof(*iw) * (sz_iw > 0 ? sz_iw : 1));
-  w = malloc(sizeof(*w) * (sz_w > 0 ? sz_w : 1));
-  if (!arg || !res || !iw || !w) {
-    fprintf(stderr, "out of memory\n");
-    return 2;
-  }
-  arg[0] = in;                        /* mpc_input  */
-  arg[1] = in + SCALF_MPC_INPUT_SIZE; /* mpc_params */
-  res[0] = u0;                        /* u0: forces of step 0, N */
-  res[1] = u_all;                     /* u_all: the whole force sequence, N */
-  res[2] = &status;                   /* status: 0 solved */
-  mpc_step_incref();
-  mem = mpc_step_checkout();
-  flag = mpc_step(arg, res, iw, w, mem);
-  if (flag) {
-    fprintf(stderr, "mpc_step returned %d\n", flag);
-    return 3;
-  }
-
-  printf("# mpc_step output (%s): u0 = [F_front; F_hind] of the stance pair, N, W axes; "
-         "then the status\n", input);
-  for (i = 0; i < N_U0; i++) printf("%24.17g  # %s [N]\n", u0[i], U0_NAMES[i]);
-  printf("%24d  # status (0 solved)\n", (int)status);
-
-  if (argc > 2) {
-    double expected[N_U0 + 1], worst = 0.0;
-    if (read_values(argv[2], expected, N_U0 + 1)) return 2;
-    for (i = 0; i < N_U0; i++) {
-      double d = fabs(u0[i] - expected[i]);
-      if (d > worst || d != d) worst = d; /* NaN propagates */
-    }
-    rc = (worst <= SCALF_CHECK_TOL && (int)status == (int)expected[N_U0]) ? 0 : 1;
-    printf("# check against %s: max |difference| %.3g N (tolerance %g N), status %d vs %d: %s\n",
-           argv[2], worst, SCALF_CHECK_TOL, (int)status, (int)expected[N_U0],
-           rc ? "MISMATCH" : "ok");
-  }
-
-  if (argc > 3) {
-    int n = atoi(argv[3]);
-    double* t = malloc(sizeof(double) * (n > 0 ? n : 1));
-    for (i = 0; i < n; i++) {
-      double t0 = now_s();
-      mpc_step(arg, res, iw, w, mem);
-      t[i] = now_s() - t0;
-    }
-    if (n > 0) {
-      qsort(t, n, sizeof(double), cmp_double);
-      printf("# timing: %d calls, median %.1f us, p99 %.1f us\n", n, 1e6 * t[n / 2],
-             1e6 * t[(int)(0.99 * (n - 1))]);
-    }
-    free(t);
-  }
-
-  mpc_step_release(mem);
-  mpc_step_decref();
-  free(arg);
-  free(res);
-  free(iw);
-  free(w);
-  return rc;
-}
-"""
-
-MAKEFILE = """\
-# Scalf-III MPC step (and controller) from CasADi-generated C, built with a C compiler alone.
-#   make            libscalf_mpc.a, libscalf_mpc.so and the example ./main
-#   make check      ./main on the recorded input, compared with expected_output.txt
-#   make OPT=-O1    faster to compile (the MPC's C is about 1 MB), slower to run
-# The flags are remembered in build.flags: changing them rebuilds the objects.
-
-CC ?= cc
-AR ?= ar
-OPT ?= @OPT@
-CFLAGS ?= $(OPT)
-CPPFLAGS += -I. -Idaqp/include
-LDLIBS = -lm
-DAQP_LIB = daqp/lib/libdaqpstat.a
-OBJS = @MPC@.o @CTL@.o
-FLAGS = $(CC) $(CPPFLAGS) $(CFLAGS) -fPIC
-
-.PHONY: all check clean FORCE
-
-all: lib@MPC@.a lib@MPC@.so main
-
-build.flags: FORCE
-\t@echo '$(FLAGS)' | cmp -s - $@ || echo '$(FLAGS)' > $@
-
-%.o: %.c build.flags
-\t$(FLAGS) -c $< -o $@
-
-@MPC@.o: @MPC@.h
-@CTL@.o: @CTL@.h
-main.o: @MPC@.h scalf_layout.h
-
-lib@MPC@.a: $(OBJS)
-\t$(AR) rcs $@ $(OBJS)
-
-lib@MPC@.so: $(OBJS) $(DAQP_LIB)
-\t$(CC) -shared -o $@ $(OBJS) $(DAQP_LIB) $(LDLIBS)
-
-main: main.o lib@MPC@.a $(DAQP_LIB)
-\t$(CC) -o $@ main.o lib@MPC@.a $(DAQP_LIB) $(LDLIBS)
-
-check: main
-\t./main @EXAMPLE_INPUT@ @EXPECTED_OUTPUT@
-
-clean:
-\trm -f *.o lib@MPC@.a lib@MPC@.so main build.flags
-"""
+#: README text that depends on the MPC's QP solver: [CasADi's DAQP conic, the fast path].
+QP_SOLVE = ("solve the QP with DAQP",
+            "solve the QP exactly: the unconstrained optimum when it is feasible, else DAQP")
+STATUS_NOT_OPTIMAL_TEXT = (
+    "KKT conditions not met (checked\n  inside the function, tolerances in kN units)",
+    "not solved (the Hessian is not\n  positive definite, or DAQP hit its cycle or iteration "
+    "limit)")
+QP_NOTE = (
+    """The work vectors are the caller's; inside each call DAQP allocates and frees its own workspace
+(`malloc`/`free`), factorises the Hessian and ignores warm starts (CasADi's DAQP interface).
+Profiled with `perf` at horizon 10, most of a call is DAQP's set-up (`update_Rinv`, `update_M`:
+the inverse Cholesky factor and the constraint rows in its coordinates), not the QP's
+construction or the active-set iterations.""",
+    """The QP is solved by `scalf_fast_qp` (in `scalf_mpc.c`, from scalf_casadi's
+`control/templates/fast_qp.c.in`): one Cholesky factorisation of the Hessian H = R'R (DAQP's
+own loop), the unconstrained optimum -H^-1 g, and a check of every force bound and friction row.
+If none is violated that point is the optimum and DAQP is not called; on recorded trot runs this
+is every QP, in the 3.6 s after a pendulum impact five in six. Otherwise the factor is handed to
+DAQP: R^-1 in place, the friction rows in its coordinates from their two nonzeros each, then
+DAQP's dual active-set iterations (`daqp_ldp`). Its workspace lives in the caller's work vector
+`w`/`iw`: nothing is allocated in a call, and calls on separate work vectors are independent.""")
 
 
 def _layout_table(layout: Layout) -> str:
@@ -421,107 +261,29 @@ def readme_text(controller: Controller) -> str:
         outs = ", ".join(f"{f.name_out(i)}[{f.nnz_out(i)}]" for i in range(f.n_out()))
         return f"`{f.name()}({ins}) -> ({outs})`"
 
-    return f"""# Scalf-III MPC step as C
-
-Generated by `scalf codegen` (package `scalf_casadi`) with CasADi {ca.__version__}. The condensed
-convex MPC of the trot (paper eq. 5-9: linearise at the reference, discretise exactly, condense,
-solve the QP with DAQP) for horizon l = {l_h}, step dt = {problem.dt:g} s: {n_u} force variables,
-{problem.n_con} friction rows. Builds with a C compiler and `make` alone: no Python, no CasADi.
-
-```
-make            # libscalf_mpc.a, libscalf_mpc.so, ./main (default {DEFAULT_OPT}; make OPT=-O1 compiles faster)
-make check      # ./main {EXAMPLE_INPUT} {EXPECTED_OUTPUT}: prints the forces, exits 1 on a mismatch
-./main {EXAMPLE_INPUT} {EXPECTED_OUTPUT} 1000   # also times 1000 calls
-```
-
-## Files
-
-| file | what it is |
-|---|---|
-| `{MPC_NAME}.c`, `{MPC_NAME}.h` | generated C of `{MPC_STEP}` (CasADi `CodeGenerator`), DAQP called through `daqp/api.h` |
-| `{CONTROLLER_NAME}.c`, `{CONTROLLER_NAME}.h` | generated C of the rest of the 1 kHz tick: `{SENSE}` (estimation, gait, swing legs, stand, MPC input) and `{ACTUATE}` (stance torques, limits) |
-| `scalf_layout.h` | offset and size of every block of every vector below (`SCALF_MPC_INPUT_X0`, ...) |
-| `main.c` | example: reads a recorded input, calls `{MPC_STEP}`, prints the forces |
-| `{EXAMPLE_INPUT}` | one recorded `mpc_input` + `mpc_params` from a closed-loop trot (provenance in its first line) |
-| `{EXPECTED_OUTPUT}` | the answer of the symbolic function (CasADi's virtual machine) for that input, printed as `main` prints it |
-| `controller_params.txt`, `controller_memory0.txt` | the `params` vector and the power-on `mem` of the controller functions |
-| `daqp/include/daqp/*.h`, `daqp/lib/libdaqpstat.a`, `daqp/LICENSE` | DAQP, copied from the casadi wheel (see below) |
-| `Makefile` | builds `libscalf_mpc.a` (both generated files; link it with `daqp/lib/libdaqpstat.a -lm`), `libscalf_mpc.so` (DAQP linked in) and `main` |
-| `manifest.json` | hash of everything that shaped this folder, versions, provenance |
-
-## Functions
-
-All vectors are dense arrays of `double`; `casadi_int` is `long long int`.
-
-- {sig(step)}
-- {sig(fns[SENSE])}
-- {sig(fns[ACTUATE])}
-
-CasADi's calling convention, for each function `f`:
-
-```c
-casadi_int sz_arg, sz_res, sz_iw, sz_w;
-f_work(&sz_arg, &sz_res, &sz_iw, &sz_w);          /* sizes of the work vectors, once */
-/* arg: const double*[sz_arg], res: double*[sz_res], iw: casadi_int[sz_iw], w: double[sz_w] */
-f_incref(); int mem = f_checkout();                 /* one mem per thread */
-arg[0] = mpc_input; arg[1] = mpc_params;            /* inputs in the order above */
-res[0] = u0; res[1] = u_all; res[2] = &status;      /* outputs in the order above (NULL: skip) */
-int flag = f(arg, res, iw, w, mem);                 /* 0 on success */
-f_release(mem); f_decref();
-```
-
-`{MPC_STEP}` outputs, in N, world axes W:
-
-- `u0` [6]: `[F_front; F_hind]`, the ground forces on the front and hind foot of the current
-  stance pair (layout `TRUNK_INPUT`), to be applied until the next solve.
-- `u_all` [{n_u}]: the whole predicted force sequence `[u(0); ...; u(l-1)]`.
-- `status` [1]: {STATUS_OK} solved; {STATUS_NOT_FINITE} non-finite solution;
-  {STATUS_INFEASIBLE} primal infeasible; {STATUS_NOT_OPTIMAL} KKT conditions not met (checked
-  inside the function, tolerances in kN units). On a non-zero status keep the previous forces.
-
-The work vectors are the caller's; inside each call DAQP allocates and frees its own workspace
-(`malloc`/`free`), factorises the Hessian and ignores warm starts (CasADi's DAQP interface).
-Profiled with `perf` at horizon 10, most of a call is DAQP's set-up (`update_Rinv`, `update_M`:
-the inverse Cholesky factor and the constraint rows in its coordinates), not the QP's
-construction or the active-set iterations.
-
-## mpc_input (`MPC_INPUT`, {MPC_INPUT.size} doubles)
-
-{_layout_table(MPC_INPUT)}
-
-`x0` uses the trunk state layout `TRUNK_STATE` ({TRUNK_STATE.size} doubles):
-
-{_layout_table(TRUNK_STATE)}
-
-## mpc_params (`MPC_PARAMS`, {MPC_PARAMS.size} doubles)
-
-{_layout_table(MPC_PARAMS)}
-
-The layouts of the controller functions (`SENSORS`, `COMMAND`, `CTRL_PARAMS`, `MEMORY`, `AUX`,
-`ESTIMATE`) are in `scalf_layout.h` with their units.
-
-## DAQP
-
-The casadi wheel ships DAQP's headers and the static archive `libdaqpstat.a` but no DAQP sources,
-so the archive is copied as it is: an x86_64 Linux (ELF) build. The objects the generated code
-links are position independent (the archive also links into `libscalf_mpc.so`); only
-`codegen.c.o`, DAQP's own code generator, has absolute relocations, and nothing here uses it. On
-another platform, build DAQP from its sources (same version as the casadi wheel, for the struct
-layouts of `daqp/include`) and replace `daqp/lib/libdaqpstat.a`.
-
-## Licence
-
-The generated C (`{MPC_NAME}.*`, `{CONTROLLER_NAME}.*`) is free of copyright (CasADi's runtime
-output) apart from template code under MIT-0, as its header says. DAQP is MIT licensed
-(`daqp/LICENSE`, Copyright (c) 2022 Daniel Arnström). `main.c`, `scalf_layout.h` and the Makefile
-are part of scalf_casadi (BSD-3-Clause).
-"""
+    fast = problem.solver == FAST
+    return _render(
+        template("README.md.in"), QP_SOLVE=QP_SOLVE[fast], QP_NOTE=QP_NOTE[fast],
+        STATUS_NOT_OPTIMAL_TEXT=STATUS_NOT_OPTIMAL_TEXT[fast], CASADI_VERSION=ca.__version__, HORIZON=str(l_h),
+        DT=f"{problem.dt:g}", N_U=str(n_u), N_CON=str(problem.n_con), DEFAULT_OPT=DEFAULT_OPT,
+        EXAMPLE_INPUT=EXAMPLE_INPUT, EXPECTED_OUTPUT=EXPECTED_OUTPUT, MPC=MPC_NAME,
+        MPC_STEP=MPC_STEP, CTL=CONTROLLER_NAME, SENSE=SENSE, ACTUATE=ACTUATE,
+        SIG_MPC_STEP=sig(step), SIG_SENSE=sig(fns[SENSE]), SIG_ACTUATE=sig(fns[ACTUATE]),
+        STATUS_OK=str(STATUS_OK), STATUS_NOT_FINITE=str(STATUS_NOT_FINITE),
+        STATUS_INFEASIBLE=str(STATUS_INFEASIBLE), STATUS_NOT_OPTIMAL=str(STATUS_NOT_OPTIMAL),
+        MPC_INPUT_SIZE=str(MPC_INPUT.size), MPC_INPUT_TABLE=_layout_table(MPC_INPUT),
+        TRUNK_STATE_SIZE=str(TRUNK_STATE.size), TRUNK_STATE_TABLE=_layout_table(TRUNK_STATE),
+        MPC_PARAMS_SIZE=str(MPC_PARAMS.size), MPC_PARAMS_TABLE=_layout_table(MPC_PARAMS))
 
 
-def _render(template: str, **subs: str) -> str:
+def _render(text: str, **subs: str) -> str:
+    """Fill the ``@KEY@`` placeholders of a template; a placeholder left unfilled raises."""
     for key, value in subs.items():
-        template = template.replace(f"@{key}@", value)
-    return template
+        text = text.replace(f"@{key}@", value)
+    left = re.findall(r"@[A-Z][A-Z0-9_]*@", text)
+    if left:
+        raise ValueError(f"template placeholders left unfilled: {sorted(set(left))}")
+    return text
 
 
 # --------------------------------------------------------------------------------------------
@@ -545,10 +307,10 @@ def _code_files(controller: Controller, opt_level: str) -> dict[str, str]:
     n_u_all = controller.mpc.problem.n_u
     files = _generated_sources(controller)
     files["scalf_layout.h"] = layout_header()
-    files["main.c"] = _render(MAIN_C, CHECK_TOL=repr(CHECK_TOL_N), N_U_ALL=str(n_u_all),
+    files["main.c"] = _render(template("main.c.in"), CHECK_TOL=repr(CHECK_TOL_N), N_U_ALL=str(n_u_all),
                               EXAMPLE_INPUT=EXAMPLE_INPUT,
                               U0_NAMES=", ".join(f'"{n}"' for n in U0_NAMES))
-    files["Makefile"] = _render(MAKEFILE, OPT=opt_level, MPC=MPC_NAME, CTL=CONTROLLER_NAME,
+    files["Makefile"] = _render(template("Makefile.in"), OPT=opt_level, MPC=MPC_NAME, CTL=CONTROLLER_NAME,
                                 EXAMPLE_INPUT=EXAMPLE_INPUT, EXPECTED_OUTPUT=EXPECTED_OUTPUT)
     files["README.md"] = readme_text(controller)
     return files

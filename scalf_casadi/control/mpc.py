@@ -31,11 +31,32 @@ Per solve, from the measured state X(0) and the command:
 ``mpc_qp`` returns the QP in CasADi's conic form (minimise 1/2 U^T H U + g^T U) in newtons.
 ``mpc_step`` solves it in kN (:data:`FORCE_SCALE`) for the solver's absolute tolerances and
 returns newtons.
+
+Solvers (``MpcProblem.solver``):
+
+* ``fast`` (default): the exact fast path of ``templates/fast_qp.c.in``, a CasADi external
+  whose C body the code generator copies into the generated C. It factorises H once
+  (Cholesky, DAQP's loop), takes the unconstrained optimum -H^-1 g and returns it when it
+  violates no bound and no friction row (tolerance :data:`FAST_QP_TOL`, in kN: 0, so what it
+  returns is feasible, hence the QP's optimum); otherwise it hands the factor to DAQP (R^-1 in
+  place, M = A R^-1 from A's two nonzeros per row) and runs DAQP's active-set iterations on a
+  workspace in the caller's work vector (no allocation). Its status is the solver's own (no
+  KKT check in the graph; :func:`kkt_status` is the check the tests and the bench apply).
+  Built with CasADi's Importer (the system C compiler, ``$CC`` or ``gcc``, about 1 s); without
+  a compiler :meth:`MpcSolver.build` falls back to ``daqp`` with a warning.
+* ``daqp``, ``qpoases``: CasADi conic plugins (set up densely on every call), with the in-graph
+  KKT check.
 """
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
+import warnings
 from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
@@ -69,6 +90,20 @@ SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
     "daqp": {"error_on_fail": False},
     "qpoases": {"error_on_fail": False, "printLevel": "none", "hessian_type": "posdef"},
 }
+FAST = "fast"
+"""Solver name of the fast path (unconstrained optimum, DAQP fallback); the default."""
+SOLVERS = (FAST, *SOLVER_OPTIONS)
+FAST_QP_NAME = "scalf_fast_qp"
+"""Name of the fast path's CasADi external (and of its C function in the generated code)."""
+FAST_QP_TOL = 0.0
+"""Largest violation of a bound or friction row, kN, at which the unconstrained optimum is
+returned. 0: what the fast path returns is feasible (then it is the QP's optimum, exactly);
+DAQP's own test (primal_tol 1e-6 on normalised rows) is looser, so DAQP returns the same
+point on every QP the fast path accepts."""
+FAST_QP_TEMPLATE = "fast_qp.c.in"
+"""The fast path's C source, package data in ``scalf_casadi/control/templates/``."""
+FAST_QP_INCLUDES = ("daqp/api.h", "daqp/utils.h")
+"""Headers the fast path's C body needs in a generated file (DAQP, from the casadi wheel)."""
 
 
 def mpc_params_vector(mpc_cfg: MpcConfig, trunk_mass: float,
@@ -102,19 +137,18 @@ class MpcProblem:
 
     horizon: int
     dt: float
-    solver: str = "daqp"
+    solver: str = FAST
 
     def __post_init__(self) -> None:
         if not isinstance(self.horizon, int) or self.horizon < 1:
             raise ValueError(f"MpcProblem.horizon: expected an integer >= 1, got {self.horizon!r}")
         if not self.dt > 0.0:
             raise ValueError(f"MpcProblem.dt: expected > 0 s, got {self.dt!r}")
-        if self.solver not in SOLVER_OPTIONS:
-            raise ValueError(f"MpcProblem.solver: {self.solver!r} is not one of "
-                             f"{list(SOLVER_OPTIONS)}")
+        if self.solver not in SOLVERS:
+            raise ValueError(f"MpcProblem.solver: {self.solver!r} is not one of {list(SOLVERS)}")
 
     @classmethod
-    def from_config(cls, mpc_cfg: MpcConfig, solver: str = "daqp") -> MpcProblem:
+    def from_config(cls, mpc_cfg: MpcConfig, solver: str = FAST) -> MpcProblem:
         """Problem of ``mpc_cfg`` (horizon and dt; weights and limits go to ``mpc_params``)."""
         return cls(horizon=mpc_cfg.horizon, dt=mpc_cfg.dt, solver=solver)
 
@@ -284,17 +318,21 @@ class MpcProblem:
 
 
 class MpcSolver:
-    """The built MPC: ``mpc_qp`` + a CasADi conic in one MX Function ``mpc_step``.
+    """The built MPC: ``mpc_qp`` + a QP solver in one MX Function ``mpc_step``.
 
     Build with :meth:`build`; then call :meth:`solve` (or embed :attr:`mpc_step`).
 
     Attributes:
-        problem: the description it was built from.
+        problem: the description it was built from (``solver`` is what was built: ``daqp``
+            if the fast path could not be compiled).
         qp: the SX Function ``mpc_qp`` (see :meth:`MpcProblem.qp_function`).
-        conic: the CasADi conic (QP in kN).
+        conic: the QP solver on the kN-scaled QP: the fast path's external
+            ``(h, g, a, lba, uba, lbx, ubx) -> (x, status, path, n_active)`` (see
+            :func:`fast_qp_function`) or a CasADi conic.
         mpc_step: MX Function ``mpc_step(mpc_input, mpc_params) -> (u0[6], u_all[6l], status)``,
             forces in N, W axes; status 0 = solved, 1 = non-finite solution, 2 = primal
-            infeasible, 3 = KKT conditions not met.
+            infeasible, 3 = not solved (fast path: H not positive definite or DAQP failed;
+            conics: KKT conditions not met).
     """
 
     def __init__(self, problem: MpcProblem, qp: ca.Function, conic: ca.Function,
@@ -307,20 +345,30 @@ class MpcSolver:
     @classmethod
     def build(cls, problem: MpcProblem, solver_options: dict[str, Any] | None = None
               ) -> MpcSolver:
-        """Build ``mpc_qp``, the conic and ``mpc_step`` for ``problem``.
+        """Build ``mpc_qp``, the QP solver and ``mpc_step`` for ``problem``.
 
         Args:
             problem: the MPC description.
-            solver_options: options of the conic plugin, replacing :data:`SOLVER_OPTIONS`.
+            solver_options: options of the conic plugin, replacing :data:`SOLVER_OPTIONS`
+                (``fast``: options of CasADi's shell compiler, see :func:`fast_qp_function`).
 
         Returns:
             The built solver.
         """
         qp = problem.qp_function()
-        opts = dict(SOLVER_OPTIONS[problem.solver] if solver_options is None else solver_options)
-        # Sparsity from the symbolic structure of mpc_qp, never from a numeric sample.
-        conic = ca.conic("mpc_conic", problem.solver,
-                         {"h": qp.sparsity_out("H"), "a": qp.sparsity_out("A")}, opts)
+        h_sp, a_sp = qp.sparsity_out("H"), qp.sparsity_out("A")
+        if problem.solver == FAST:
+            try:
+                conic = fast_qp_function(h_sp, a_sp, solver_options)
+            except RuntimeError as e:  # no C compiler: the conic, same optimum within 1e-6 N
+                warnings.warn(f"MPC fast path not built ({str(e).splitlines()[0][:200]}); "
+                              "solving with CasADi's DAQP conic instead", stacklevel=2)
+                problem = MpcProblem(problem.horizon, problem.dt, solver="daqp")
+        if problem.solver != FAST:
+            opts = dict(SOLVER_OPTIONS[problem.solver] if solver_options is None
+                        else solver_options)
+            # Sparsity from the symbolic structure of mpc_qp, never from a numeric sample.
+            conic = ca.conic("mpc_conic", problem.solver, {"h": h_sp, "a": a_sp}, opts)
 
         mi = ca.MX.sym("mpc_input", MPC_INPUT.size)
         mp = ca.MX.sym("mpc_params", MPC_PARAMS.size)
@@ -328,9 +376,13 @@ class MpcSolver:
         s = FORCE_SCALE
         Hs, gs = H * (s * s), g * s
         lbas, ubas, lbxs, ubxs = lba / s, uba / s, lbx / s, ubx / s
-        sol = conic(h=Hs, g=gs, a=A, lba=lbas, uba=ubas, lbx=lbxs, ubx=ubxs)
-        x, lam_a, lam_x = sol["x"], sol["lam_a"], sol["lam_x"]
-        status = _kkt_status(Hs, gs, A, lbas, ubas, lbxs, ubxs, x, lam_a, lam_x)
+        if problem.solver == FAST:
+            x, status, _, _ = conic(Hs, gs, A, lbas, ubas, lbxs, ubxs)
+        else:
+            sol = conic(h=Hs, g=gs, a=A, lba=lbas, uba=ubas, lbx=lbxs, ubx=ubxs)
+            x = sol["x"]
+            status = kkt_status(Hs, gs, A, lbas, ubas, lbxs, ubxs, x, sol["lam_a"],
+                                sol["lam_x"])
         u_all = x * s
         u0 = u_all[0:TRUNK_INPUT.size]
         mpc_step = ca.Function("mpc_step", [mi, mp], [u0, u_all, status],
@@ -355,6 +407,92 @@ class MpcSolver:
         """Like :meth:`solve` but returns the whole force sequence U, (6l,) N, W axes."""
         _, u_all, status = self.mpc_step(mpc_input, mpc_params)
         return u_all.full().ravel(), int(status)
+
+
+def _c_array(values) -> str:
+    return ", ".join(str(int(v)) for v in values)
+
+
+def _sparsity_c(sp: ca.Sparsity) -> str:
+    """CasADi's compressed sparsity [nrow, ncol, colind..., row...] as a C initialiser."""
+    return _c_array([sp.size1(), sp.size2(), *sp.colind(), *sp.row()])
+
+
+def fast_qp_source(h_sp: ca.Sparsity, a_sp: ca.Sparsity) -> str:
+    """The fast path's C source for these sparsity patterns (``templates/fast_qp.c.in``).
+
+    Args:
+        h_sp: sparsity of H, n x n (only its lower triangle is read).
+        a_sp: sparsity of A, m_A x n.
+
+    Returns:
+        The rendered C text (a CasADi external named :data:`FAST_QP_NAME`).
+    """
+    n, ma = h_sp.size2(), a_sp.size1()
+    if h_sp.size1() != n or a_sp.size2() != n:
+        raise ValueError(f"fast QP: H is {h_sp.size1()}x{n}, A is {ma}x{a_sp.size2()}")
+    m = n + ma
+    n_tri = n * (n + 1) // 2
+    sz_w = (n_tri + n + ma + n * ma + 5 * m + n + 5 * (n + 1) + 2 * n
+            + (n + 1) * (n + 2) // 2)
+    subs = {
+        "NAME": FAST_QP_NAME, "N": str(n), "MA": str(ma), "M": str(m), "N1": str(n + 1),
+        "N_TRI": str(n_tri), "N_MA": str(n * ma), "TOL": repr(float(FAST_QP_TOL)),
+        "SZ_W": str(sz_w), "SZ_IW": str(m + n + 1),
+        "H_SP": _sparsity_c(h_sp), "A_SP": _sparsity_c(a_sp),
+        "N_ROWS": _c_array(range(n)), "MA_ROWS": _c_array(range(ma)),
+        "H_COLIND": _c_array(h_sp.colind()), "H_ROW": _c_array(h_sp.row()),
+        "H_NNZ": str(h_sp.nnz()), "A_COLIND": _c_array(a_sp.colind()),
+        "A_ROW": _c_array(a_sp.row()), "A_NNZ": str(a_sp.nnz()),
+    }
+    text = resources.files("scalf_casadi.control").joinpath(
+        "templates", FAST_QP_TEMPLATE).read_text()
+    for key, value in subs.items():
+        text = text.replace(f"@{key}@", value)
+    if "@" in text.split("*/", 1)[1]:
+        raise ValueError("fast QP template: a placeholder was left unrendered")
+    return text
+
+
+def fast_qp_function(h_sp: ca.Sparsity, a_sp: ca.Sparsity,
+                     compiler_options: dict[str, Any] | None = None) -> ca.Function:
+    """The fast path as a CasADi external Function (QP in the solver's units, kN).
+
+    ``scalf_fast_qp(h, g, a, lba, uba, lbx, ubx) -> (x, status, path, n_active)``: h, a with the
+    patterns given, x [n]; status 0 solved, 1 non-finite, 2 infeasible, 3 not solved; path 0 fast
+    path, 1 DAQP; n_active the active constraints at the optimum. CasADi's Importer compiles the
+    rendered source with the system C compiler for the virtual machine (DAQP linked from the
+    casadi wheel); code generation copies the C body instead (the generated file must include
+    :data:`FAST_QP_INCLUDES`).
+
+    Raises:
+        RuntimeError: no C compiler, or compiling failed.
+    """
+    cc = os.environ.get("CC", "gcc")
+    if shutil.which(cc) is None:
+        raise RuntimeError(f"C compiler {cc!r} not found")
+    casadi_dir = Path(ca.__file__).resolve().parent
+    opts = {"compiler": cc, "cleanup": False,
+            "flags": ["-O2", "-fPIC", f"-I{casadi_dir / 'include'}"],
+            "linker_flags": [f"-L{casadi_dir}", "-l:libdaqpstat.a", "-lm"]}
+    opts.update(compiler_options or {})
+    with tempfile.TemporaryDirectory(prefix="scalf_fast_qp-") as tmp:
+        src = Path(tmp) / f"{FAST_QP_NAME}.c"
+        src.write_text(fast_qp_source(h_sp, a_sp))
+        opts.setdefault("directory", tmp + os.sep)
+        importer = ca.Importer(str(src), "shell", opts)
+        return ca.external(FAST_QP_NAME, importer)
+
+
+def kkt_status(H, g, A, lba, uba, lbx, ubx, x, lam_a, lam_x):
+    """KKT certificate of a QP solution (CasADi sign convention: lam < 0 at lower bounds).
+
+    Works on MX/SX expressions (the conics' ``mpc_step``) and on numbers (DM; the tests and the
+    bench check the fast path with it). Returns 0 if finite, primal feasible and
+    KKT-stationary/complementary within :data:`KKT_TOL`, else 1 (non-finite), 2 (infeasible)
+    or 3 (not optimal). Comparisons are written so that NaN fails them.
+    """
+    return _kkt_status(H, g, A, lba, uba, lbx, ubx, x, lam_a, lam_x)
 
 
 def _kkt_status(H, g, A, lba, uba, lbx, ubx, x, lam_a, lam_x):
