@@ -14,9 +14,12 @@
     Run ``trot-in-place`` quietly (10 s by default) and print the timings of the run against the
     budgets below. Writes no files.
 ``scalf bench --solvers [--duration S] [--set KEY=VALUE]...``
-    Record every MPC input of that run and time, on the same QPs, the generated C MPC step
-    against DAQP and qpOASES through CasADi, proxsuite and OSQP (``codegen/bench.py``): median,
-    p99, max error against qpOASES, ratios. Writes no files.
+    Record the MPC inputs of a trot-forward run and of a pendulum impact (S seconds of QPs each
+    with ``--duration``) and time, on the same QPs, the generated C MPC step (the exact fast
+    path) against the generated C with CasADi's DAQP conic, DAQP and qpOASES through CasADi,
+    proxsuite and OSQP (``codegen/bench.py``): median, p99, speed-ups over qpOASES in the same
+    run, max errors against qpOASES and DAQP, the share of QPs that took the fast path's DAQP
+    fallback, per QP set. Writes no files.
 ``scalf bench --fmu ...``, ``scalf fmu controller|plant ...``, ``scalf cosim ...``
     The FMUs and the FMPy co-simulation (``cli_fmu.py``): the controller-FMU doStep time and the
     co-simulation real-time factor; FMI 2.0 / 3.0 FMUs into ``build/fmu-<hash>/``.
@@ -350,9 +353,12 @@ def _table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    cfg = load_scenario(BENCH_SCENARIO, [f"duration={args.duration!r}", *(args.set or [])])
+    args.duration_given = args.duration is not None
     if args.solvers:
-        return _cmd_bench_solvers(cfg)
+        return _cmd_bench_solvers(args)
+    if args.duration is None:
+        args.duration = BENCH_DURATION_S
+    cfg = load_scenario(BENCH_SCENARIO, [f"duration={args.duration!r}", *(args.set or [])])
     simulate = _import_simulate()
     try:
         log = simulate(cfg, progress=not args.quiet)
@@ -381,33 +387,58 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_bench_solvers(cfg: Any) -> int:
-    """``scalf bench --solvers``: the QP solvers on the MPC inputs recorded from ``cfg``."""
-    from scalf_casadi.codegen.bench import REFERENCE, bench_solvers, table_rows, verdict_lines
+def _cmd_bench_solvers(args: argparse.Namespace) -> int:
+    """``scalf bench --solvers``: the QP solvers on the MPC inputs of recorded runs, per QP set
+    (trot, pendulum impact; ``codegen.bench.BENCH_SOURCES``)."""
+    from dataclasses import replace
+
+    from scalf_casadi.codegen.bench import (
+        BENCH_SOURCES,
+        REFERENCE,
+        TABLE_HEADER,
+        bench_solvers,
+        fast_path_stats,
+        record_qp_set,
+        table_rows,
+        verdict_lines,
+    )
     from scalf_casadi.codegen.build import CompilerNotFound
     from scalf_casadi.control.controller import Controller, ControllerProblem
-    from scalf_casadi.sim.record import record_mpc_inputs
 
-    try:
-        rec = record_mpc_inputs(cfg)
-        ctl = Controller(ControllerProblem.from_scenario(cfg), backend="casadi")
-        results = bench_solvers(ctl, rec.inputs, rec.params)
-    except KeyboardInterrupt:
-        raise RunFailure("interrupted", code=130) from None
-    except CompilerNotFound as e:
-        raise RunFailure(f"the generated C row needs a C compiler ({_one_line(e)})") from None
-    except ImportError as e:
-        raise RunFailure(f"{_one_line(e)}; install the solvers with pip install -e '.[bench]'"
-                         ) from None
-    pb = ctl.mpc.problem
-    print(f"scalf bench --solvers: {len(rec)} QPs recorded from {rec.scenario} "
-          f"({cfg.duration:g} s{', FELL' if rec.fell else ''}), horizon {pb.horizon}: "
-          f"{pb.n_u} variables, {pb.n_con} rows; one timed call per QP; error = max |U - U_ref| "
-          f"over the whole force sequence, N, reference {REFERENCE}")
-    print(_table(("solver", "what is timed", "median us", "p99 us", "max err N", "failed",
-                  "x generated C"), table_rows(results)))
-    for line in verdict_lines(results):
-        print(line)
+    for name, src in BENCH_SOURCES.items():
+        if args.duration_given:  # --duration S: S seconds of QPs from each set's start
+            src = replace(src, overrides=(*src.overrides,
+                                          f"duration={src.t_start + args.duration!r}"))
+        src = replace(src, overrides=(*src.overrides, *(args.set or [])))
+        try:
+            qps = record_qp_set(name, src)
+            cfg = load_scenario(src.scenario, list(src.overrides))
+            ctl = Controller(ControllerProblem.from_scenario(cfg), backend="casadi")
+            results = bench_solvers(ctl, qps.inputs, qps.params)
+            stats = fast_path_stats(ctl.mpc.problem, qps)
+        except KeyboardInterrupt:
+            raise RunFailure("interrupted", code=130) from None
+        except CompilerNotFound as e:
+            raise RunFailure(f"the generated C rows need a C compiler ({_one_line(e)})"
+                             ) from None
+        except ImportError as e:
+            raise RunFailure(f"{_one_line(e)}; install the solvers with pip install -e "
+                             "'.[bench]'") from None
+        except RuntimeError as e:
+            raise RunFailure(_one_line(e)) from None
+        pb = ctl.mpc.problem
+        print(f"scalf bench --solvers [{name}]: {len(qps)} QPs recorded from {src.scenario} "
+              f"(t = {qps.times[0]:.2f}..{qps.times[-1]:.2f} s), horizon {pb.horizon}: "
+              f"{pb.n_u} variables, {pb.n_con} rows; one timed call per QP; err = max |U - U_ref| "
+              f"over the whole force sequence, N, reference {REFERENCE}; x qpOASES = speed-up "
+              "over qpOASES in this run")
+        print(_table(TABLE_HEADER, table_rows(results)))
+        print(f"fast path: {int(stats.path.sum())} of {len(qps)} QPs took the DAQP fallback "
+              f"({100 * stats.fallback_share:.1f} %), at most {int(stats.n_active.max())} active "
+              "constraints")
+        for line in verdict_lines(results, name):
+            print(line)
+        print()
     return 0
 
 
@@ -594,13 +625,14 @@ def _parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_run)
 
     s = sub.add_parser("bench", help=f"time a {BENCH_SCENARIO} run against the budgets")
-    s.add_argument("--duration", type=float, default=BENCH_DURATION_S, metavar="S",
-                   help=f"simulated time, s (default {BENCH_DURATION_S:g})")
+    s.add_argument("--duration", type=float, default=None, metavar="S",
+                   help=f"simulated time, s (default {BENCH_DURATION_S:g}; with --solvers: "
+                   "seconds of QPs recorded per QP set)")
     s.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--solvers", action="store_true",
-                   help="time the generated C MPC step against the other QP solvers on the "
-                   "recorded QPs of the run")
+                   help="time the generated C MPC step (fast path) against DAQP, qpOASES, "
+                   "proxsuite and OSQP on the QPs recorded from a trot and a pendulum run")
     s.add_argument("--fmu", action="store_true", help="also co-simulate the run as FMUs: "
                    "controller-FMU doStep time, co-simulation real-time factor")
     s.set_defaults(func=_cmd_bench)

@@ -1,13 +1,17 @@
-"""The generated C MPC step against other QP solvers, on the same recorded QPs (issue 4).
+"""The generated C MPC step against other QP solvers, on the same recorded QPs (issues 4, 11).
 
 Every solver gets the same condensed QPs (``MpcProblem.qp_function`` at the recorded
 ``mpc_input``s) and answers with the whole force sequence U (6 l forces, N). Timed, one call per
 QP, with the garbage collector off:
 
-* ``generated C``: ``mpc_step`` of the controller's compiled library through ctypes, the call the
-  closed loop makes (QP construction and DAQP in C);
-* ``daqp (CasADi)``: ``MpcSolver.solve_all`` (the same call as ``solve``) on CasADi's virtual
-  machine, from Python: QP construction and DAQP;
+* ``fast path (C)``: ``mpc_step`` of the controller's compiled library through ctypes, the call
+  the closed loop makes (QP construction and the fast path of ``control/mpc.py`` in C: the
+  unconstrained optimum, DAQP handed the factor when a constraint is violated);
+* ``daqp (C)``: the same call on ``mpc_step`` built with CasADi's DAQP conic instead (the path
+  before the fast path: dense set-up of DAQP and the in-graph KKT check on every call),
+  compiled alone;
+* ``daqp (CasADi)``: ``MpcSolver.solve_all`` with the DAQP conic on CasADi's virtual machine,
+  from Python: QP construction and DAQP;
 * ``qpoases (CasADi)``: the same with ``MpcProblem(solver='qpoases')``: the reference of the
   error column;
 * ``proxsuite dense`` and ``osqp``: their own Python APIs on the numeric QP (built beforehand,
@@ -17,7 +21,11 @@ QP, with the garbage collector off:
   (``update`` + ``solve``), warm-started from the previous solution as OSQP does by default,
   with its default tolerances and with tight ones (1e-9, polished).
 
-Figures are those of one run on this machine; nothing is stored.
+Speed is reported as ratios to the qpOASES row measured in the same run (this machine's speed
+varies 4-5x from day to day), errors against qpOASES and against DAQP (``daqp (C)``, else
+``daqp (CasADi)``). :func:`fast_path_stats` adds the share of QPs that took the fallback.
+The QP sets are recorded from closed-loop runs (:data:`BENCH_SOURCES`: trot, pendulum impact) or
+read from a fixture (:func:`read_qp_sets`). Figures are those of one run; nothing is stored.
 """
 
 from __future__ import annotations
@@ -51,6 +59,14 @@ MEDIAN_GOAL_US = 50.0
 """The project's goal for the generated C MPC step, us."""
 SPEEDUP_GOAL = 10.0
 """The project's goal: generated C this many times faster than qpOASES through CasADi."""
+#: Issue 11: the fast path's median speed-up over qpOASES (CasADi), per QP set.
+SPEEDUP_REQUIRED = {"trot": 5.0, "pendulum": 2.0}
+EXACT_TOL_N = 1e-6
+"""Issue 11: largest |U - U_daqp| of the fast path, N."""
+FAST = "fast path (C)"
+"""The row of the closed loop's generated C (the fast path)."""
+DAQP_C = "daqp (C)"
+"""The row of the generated C with CasADi's DAQP conic (the path before the fast path)."""
 REFERENCE = "qpoases (CasADi)"
 """The row whose solutions the error column compares against."""
 BIG = 1e20
@@ -213,7 +229,17 @@ def _generated_c(controller, problem, inputs, params, numeric):
     def fn(i):
         _, u_all, status = mpc(inputs[i], params)
         return u_all, status[0] == STATUS_OK
-    return "mpc_step in C via ctypes (QP build + DAQP)", fn
+    return f"mpc_step in C via ctypes (QP build + {problem.solver})", fn
+
+
+def _daqp_c(controller, problem, inputs, params, numeric):
+    built = MpcSolver.build(MpcProblem(problem.horizon, problem.dt, solver="daqp"))
+    mpc = load_functions("scalf_mpc_daqp", [built.mpc_step])["mpc_step"]
+
+    def fn(i):
+        _, u_all, status = mpc(inputs[i], params)
+        return u_all, status[0] == STATUS_OK
+    return "mpc_step in C via ctypes (QP build + DAQP conic + KKT)", fn
 
 
 def _casadi(solver: str):
@@ -272,7 +298,8 @@ def _osqp(tight: bool):
 
 
 SOLVERS: dict[str, Callable] = {
-    "generated C": _generated_c,
+    FAST: _generated_c,
+    DAQP_C: _daqp_c,
     "daqp (CasADi)": _casadi("daqp"),
     REFERENCE: _casadi("qpoases"),
     "proxsuite dense": _proxsuite(True),
@@ -285,9 +312,10 @@ NUMERIC_SOLVERS = ("proxsuite dense", "proxsuite no-precond", "osqp", "osqp tigh
 """Rows that take the numeric QP (built beforehand, outside the timing)."""
 
 
-def max_errors(results: list[SolverResult]) -> dict[str, float]:
-    """Largest |U - U_ref| over the QPs both solved, N, per solver (reference: qpOASES)."""
-    ref = next((r for r in results if r.name == REFERENCE), None)
+def max_errors(results: list[SolverResult], reference: str = REFERENCE) -> dict[str, float]:
+    """Largest |U - U_ref| over the QPs both solved, N, per solver (default reference: qpOASES;
+    NaN where the reference row is absent)."""
+    ref = next((r for r in results if r.name == reference), None)
     if ref is None:
         return {r.name: float("nan") for r in results}
     out = {}
@@ -298,37 +326,67 @@ def max_errors(results: list[SolverResult]) -> dict[str, float]:
     return out
 
 
+def daqp_reference(results: list[SolverResult]) -> str:
+    """The DAQP row the exactness of the fast path is judged against."""
+    names = [r.name for r in results]
+    return DAQP_C if DAQP_C in names else "daqp (CasADi)"
+
+
+def _speedup(ref: SolverResult | None, r: SolverResult, p99: bool = False) -> str:
+    if ref is None:
+        return "n/a"
+    return (f"{ref.p99_us / r.p99_us:.2f}" if p99 else f"{ref.median_us / r.median_us:.2f}")
+
+
+TABLE_HEADER = ("solver", "what is timed", "median us", "p99 us", "x qpOASES median",
+                "x qpOASES p99", "max err N", "err vs DAQP N", "failed")
+"""Columns of :func:`table_rows` (speed-ups: qpOASES time / this row's, same run)."""
+
+
 def table_rows(results: list[SolverResult]) -> list[tuple[str, ...]]:
-    """Rows (solver, what is timed, median, p99, max error, failed, ratio) for printing."""
+    """Rows of :data:`TABLE_HEADER` for printing (errors: max |U - U_ref|, N)."""
     errs = max_errors(results)
-    base = next((r for r in results if r.name == "generated C"), None)
+    dref = daqp_reference(results)
+    errs_d = max_errors(results, dref)
+    ref = next((r for r in results if r.name == REFERENCE), None)
     rows = []
     for r in results:
-        ratio = "1.00" if r is base else (f"{r.median_us / base.median_us:.2f}"
-                                          if base is not None else "n/a")
-        rows.append((r.name, r.how, f"{r.median_us:.1f}", f"{r.p99_us:.1f}",
+        rows.append((r.name, r.how, f"{r.median_us:.1f}", f"{r.p99_us:.1f}", _speedup(ref, r),
+                     _speedup(ref, r, p99=True),
                      "reference" if r.name == REFERENCE else f"{errs[r.name]:.2g}",
-                     str(r.failed), ratio))
+                     "reference" if r.name == dref else f"{errs_d[r.name]:.2g}",
+                     str(r.failed)))
     return rows
 
 
-def verdict_lines(results: list[SolverResult]) -> list[str]:
-    """The issue's and the project's targets against the measured figures."""
+def verdict_lines(results: list[SolverResult], qp_set: str | None = None) -> list[str]:
+    """The issues' and the project's targets against the measured figures.
+
+    Args:
+        results: the rows of one QP set.
+        qp_set: its name; ``trot`` and ``pendulum`` have the speed-ups of
+            :data:`SPEEDUP_REQUIRED`.
+    """
     by = {r.name: r for r in results}
-    c = by.get("generated C")
+    c = by.get(FAST)
     if c is None:
         return []
     ok = lambda b: "ok" if b else "MISSED"  # noqa: E731
-    lines = [f"generated C median {c.median_us:.1f} us: requirement <= {MEDIAN_REQUIREMENT_US:.0f}"
+    lines = [f"{FAST} median {c.median_us:.1f} us: requirement <= {MEDIAN_REQUIREMENT_US:.0f}"
              f" us {ok(c.median_us <= MEDIAN_REQUIREMENT_US)}, goal <= {MEDIAN_GOAL_US:.0f} us "
              f"{ok(c.median_us <= MEDIAN_GOAL_US)}"]
     if REFERENCE in by:
         sp = by[REFERENCE].median_us / c.median_us
-        lines.append(f"generated C vs {REFERENCE}: {sp:.1f}x faster (median), goal "
+        need = SPEEDUP_REQUIRED.get(qp_set or "")
+        req = f"required {need:g}x {ok(sp >= need)}, " if need else ""
+        lines.append(f"{FAST} vs {REFERENCE}: {sp:.1f}x faster (median), {req}goal "
                      f"{SPEEDUP_GOAL:.0f}x {ok(sp >= SPEEDUP_GOAL)}")
-    if "daqp (CasADi)" in by:
-        lines.append(f"generated C vs daqp (CasADi) from Python: "
-                     f"{by['daqp (CasADi)'].median_us / c.median_us:.1f}x faster (median)")
+    dref = daqp_reference(results)
+    if dref in by:
+        err = max_errors(results, dref)[FAST]
+        lines.append(f"{FAST} vs {dref}: {by[dref].median_us / c.median_us:.1f}x faster "
+                     f"(median), max |dU| {err:.2g} N: required <= {EXACT_TOL_N:g} N "
+                     f"{ok(err <= EXACT_TOL_N)}")
     return lines
 
 

@@ -433,11 +433,15 @@ def fast_qp_source(h_sp: ca.Sparsity, a_sp: ca.Sparsity) -> str:
         raise ValueError(f"fast QP: H is {h_sp.size1()}x{n}, A is {ma}x{a_sp.size2()}")
     m = n + ma
     n_tri = n * (n + 1) // 2
-    sz_w = (n_tri + n + ma + n * ma + 5 * m + n + 5 * (n + 1) + 2 * n
-            + (n + 1) * (n + 2) // 2)
+    n_l = (n + 1) * (n + 2) // 2  # DAQP's LDL' factor of the active rows
+    sz_w = n_tri + n + ma + n * ma + 5 * m + n + 5 * (n + 1) + 2 * n + n_l
+    lower = {(int(r), int(c)) for c in range(n) for r in h_sp.row()[h_sp.colind()[c]:
+                                                                   h_sp.colind()[c + 1]]}
+    h_lower_full = all((r, c) in lower for c in range(n) for r in range(c, n))
     subs = {
         "NAME": FAST_QP_NAME, "N": str(n), "MA": str(ma), "M": str(m), "N1": str(n + 1),
-        "N_TRI": str(n_tri), "N_MA": str(n * ma), "TOL": repr(float(FAST_QP_TOL)),
+        "N_TRI": str(n_tri), "N_MA": str(n * ma), "N_L": str(n_l),
+        "H_LOWER_FULL": str(int(h_lower_full)), "TOL": repr(float(FAST_QP_TOL)),
         "SZ_W": str(sz_w), "SZ_IW": str(m + n + 1),
         "H_SP": _sparsity_c(h_sp), "A_SP": _sparsity_c(a_sp),
         "N_ROWS": _c_array(range(n)), "MA_ROWS": _c_array(range(ma)),
