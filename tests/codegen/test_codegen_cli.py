@@ -7,7 +7,7 @@ import json
 import pytest
 
 from scalf_casadi.cli import main
-from scalf_casadi.codegen.bench import SOLVERS
+from scalf_casadi.codegen.bench import FAST, SOLVERS
 
 pytestmark = pytest.mark.slow
 
@@ -37,9 +37,12 @@ def test_codegen_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
 
 
 def test_bench_solvers_prints_the_table(capsys):
-    assert main(["bench", "--solvers", "--duration", "1.0"]) == 0
+    assert main(["bench", "--solvers", "--duration", "0.5"]) == 0
     out = capsys.readouterr().out
-    assert "QPs recorded from trot-in-place" in out and "reference qpoases" in out
+    assert "[trot]" in out and "QPs recorded from trot-forward" in out
+    assert "[pendulum]" in out and "QPs recorded from pendulum" in out
+    assert "reference qpoases" in out and "x qpOASES median" in out
     for name in SOLVERS:
-        assert f"\n{name} " in out, name
-    assert "generated C median" in out and "x faster" in out
+        assert out.count(f"\n{name}  ") == 2, name  # one table row per QP set
+    assert out.count("took the DAQP fallback") == 2
+    assert f"{FAST} median" in out and "x faster" in out and "required 2x" in out

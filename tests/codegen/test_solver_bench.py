@@ -9,8 +9,11 @@ import numpy as np
 import pytest
 
 from scalf_casadi.codegen.bench import (
+    DAQP_C,
+    FAST,
     REFERENCE,
     SOLVERS,
+    TABLE_HEADER,
     bench_solvers,
     max_errors,
     table_rows,
@@ -21,7 +24,7 @@ pytestmark = pytest.mark.slow
 
 #: Largest |U - U_qpoases| per solver, N (forces ~1 kN). Exact solvers agree to ~1e-8 N; OSQP at
 #: its default tolerance 1e-3 (kN) is tens of N off, which is what the benchmark shows.
-ERROR_TOL_N = {"generated C": 1e-6, "daqp (CasADi)": 1e-6, "proxsuite dense": 1e-5,
+ERROR_TOL_N = {FAST: 1e-6, DAQP_C: 1e-6, "daqp (CasADi)": 1e-6, "proxsuite dense": 1e-5,
                "proxsuite no-precond": 1e-5, "osqp tight": 1e-3, "osqp": 500.0}
 
 
@@ -33,7 +36,7 @@ def test_every_solver_answers_the_recorded_qps(controller, compared_inputs, reco
         assert r.times_us.shape == (n,) and np.all(r.times_us > 0), r.name
         assert r.solutions.shape == (n, n_u), r.name
     by = {r.name: r for r in results}
-    for name in ("generated C", "daqp (CasADi)", REFERENCE):
+    for name in (FAST, DAQP_C, "daqp (CasADi)", REFERENCE):
         assert by[name].failed == 0, name
     errs = max_errors(results)
     assert errs[REFERENCE] == 0.0
@@ -43,11 +46,16 @@ def test_every_solver_answers_the_recorded_qps(controller, compared_inputs, reco
     fz = by[REFERENCE].solutions[:, 2:6:3].sum(axis=1)
     assert np.all(fz > 1000.0)
 
+    # Issue 11: exact against DAQP (the generated C with CasADi's conic) too.
+    assert max_errors(results, DAQP_C)[FAST] <= 1e-6
+
     rows = table_rows(results)
-    assert len(rows) == len(SOLVERS) and all(len(r) == 7 for r in rows)
-    assert rows[0][-1] == "1.00"
-    lines = verdict_lines(results)
-    assert "requirement <= 150 us" in lines[0] and "goal 10x" in lines[1]
+    assert len(rows) == len(SOLVERS) and all(len(r) == len(TABLE_HEADER) for r in rows)
+    ref_row = next(r for r in rows if r[0] == REFERENCE)
+    assert ref_row[4] == "1.00" and ref_row[6] == "reference"
+    lines = verdict_lines(results, "trot")
+    assert "requirement <= 150 us" in lines[0] and "required 5x" in lines[1]
+    assert "goal 10x" in lines[1] and f"{FAST} vs {DAQP_C}" in lines[2]
 
 
 def test_unknown_solver_is_refused(controller, compared_inputs, recorded):

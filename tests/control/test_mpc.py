@@ -103,7 +103,7 @@ def moment_about_centre(u: np.ndarray, feet: np.ndarray) -> np.ndarray:
 
 def test_problem_is_a_description():
     p = MpcProblem.from_config(CFG)
-    assert (p.horizon, p.dt, p.solver) == (CFG.horizon, CFG.dt, "daqp")
+    assert (p.horizon, p.dt, p.solver) == (CFG.horizon, CFG.dt, "fast")
     assert (p.n_u, p.n_con) == (6 * CFG.horizon, 8 * CFG.horizon)
     with pytest.raises(dataclasses.FrozenInstanceError):
         p.horizon = 3  # type: ignore[misc]
@@ -258,7 +258,7 @@ def test_friction_pyramid_and_bounds(daqp_solutions):
 
 def test_status_reports_solver_failure():
     """daqp stopped after 3 iterations: the in-graph KKT check flags it."""
-    solver = MpcSolver.build(MpcProblem.from_config(CFG),
+    solver = MpcSolver.build(MpcProblem.from_config(CFG, solver="daqp"),
                              {"error_on_fail": False, "daqp": {"iter_limit": 3}})
     assert any(solver.solve(mi, PARAMS)[1] != STATUS_OK for mi in RANDOM_INPUTS[:5])
 

@@ -1,0 +1,245 @@
+"""The MPC's exact QP fast path (issue 11): the same answer as DAQP and qpOASES, the fallback
+taken exactly when the unconstrained optimum violates a constraint, no allocation, one C source.
+
+The recorded QPs are ``data/mpc_qps.txt`` (``scripts/record_qp_fixture.py``: trot-forward, turn,
+payload after the load, pendulum after the first impact; every payload / pendulum QP with an
+active constraint up to a cap, and unconstrained ones spread over each run).
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import tempfile
+from functools import cache
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from scalf_casadi.codegen.bench import FIXTURE_SOURCES, fast_path_stats, read_qp_sets
+from scalf_casadi.codegen.build import CASADI_DIR, generate_c
+from scalf_casadi.config import load_scenario
+from scalf_casadi.control.mpc import (
+    FAST,
+    FAST_QP_NAME,
+    FAST_QP_TOL,
+    FORCE_SCALE,
+    SOLVER_OPTIONS,
+    STATUS_INFEASIBLE,
+    STATUS_NOT_FINITE,
+    STATUS_NOT_OPTIMAL,
+    STATUS_OK,
+    MpcProblem,
+    MpcSolver,
+    fast_qp_function,
+    fast_qp_source,
+)
+
+FIXTURE = Path(__file__).parent / "data" / "mpc_qps.txt"
+TOL_N = 1e-6
+"""Issue 11: largest |U_fast - U_other| on every QP, N (forces ~1 kN)."""
+BODY_START = f"/* {FAST_QP_NAME}: exact QP"
+BODY_END = "if (res[3]) res[3][0] = n_active;"
+
+
+@pytest.fixture(scope="module")
+def qp_sets():
+    return read_qp_sets(FIXTURE)
+
+
+@cache
+def _problem(scenario: str) -> MpcProblem:
+    return MpcProblem.from_config(load_scenario(scenario).controller.mpc)
+
+
+@cache
+def _solver(horizon: int, dt: float, solver: str) -> MpcSolver:
+    return MpcSolver.build(MpcProblem(horizon, dt, solver=solver))
+
+
+def _solutions(name, qps, solver):
+    pb = _problem(FIXTURE_SOURCES[name].scenario)
+    built = _solver(pb.horizon, pb.dt, solver)
+    out = [built.solve_all(x, qps.params) for x in qps.inputs]
+    assert all(status == STATUS_OK for _, status in out), (name, solver)
+    return np.array([u for u, _ in out])
+
+
+def test_the_fixture_holds_trot_and_active_constraint_qps(qp_sets):
+    assert list(qp_sets) == list(FIXTURE_SOURCES)
+    active = {}
+    for name, qps in qp_sets.items():
+        stats = fast_path_stats(_problem(FIXTURE_SOURCES[name].scenario), qps)
+        active[name] = (int(stats.path.sum()), int(stats.n_active.max()))
+    assert active["trot-forward"] == (0, 0) and active["turn"] == (0, 0)
+    assert active["payload"][0] >= 10 and active["pendulum"][0] >= 30
+    assert active["pendulum"][1] >= 3, active
+
+
+@pytest.mark.parametrize("name", list(FIXTURE_SOURCES))
+def test_fast_path_equals_daqp_and_qpoases_on_recorded_qps(qp_sets, name):
+    qps = qp_sets[name]
+    fast = _solutions(name, qps, FAST)
+    for other in ("daqp", "qpoases"):
+        err = np.abs(fast - _solutions(name, qps, other)).max()
+        assert err <= TOL_N, f"{name}: fast path vs {other}: {err:.3g} N"
+    # The forces carry the robot (about its weight on the stance pair at step 0).
+    assert np.all(fast[:, 2] + fast[:, 5] > 1000.0)
+
+
+@pytest.mark.parametrize("name", ["payload", "pendulum", "trot-forward"])
+def test_the_fallback_is_taken_exactly_when_a_constraint_is_violated(qp_sets, name):
+    stats = fast_path_stats(_problem(FIXTURE_SOURCES[name].scenario), qp_sets[name])
+    # max_violation: the unconstrained optimum from numpy's solve, checked in numpy.
+    np.testing.assert_array_equal(stats.path == 1, stats.max_violation > FAST_QP_TOL)
+    assert np.all(stats.n_active[stats.path == 0] == 0)
+    assert np.all(stats.n_active[stats.path == 1] >= 1)
+    assert np.all(stats.status == STATUS_OK)
+
+
+# --------------------------------------------------------------------------------------------
+# Synthetic QPs in kN, the MPC's structure at horizon 2 (12 forces, 16 friction rows)
+
+
+def _synthetic(seed: int, tangential: float):
+    """A random SPD H and g whose unconstrained optimum pushes every foot's force sideways by
+    ``tangential`` x F_z (beyond the friction pyramid if > mu)."""
+    qp = MpcProblem(2, 0.04).qp_function()
+    h_sp, a_sp = qp.sparsity_out("H"), qp.sparsity_out("A")
+    rng = np.random.default_rng(seed)
+    n = h_sp.size1()
+    q = rng.normal(size=(n, n))
+    H = q @ q.T + n * np.eye(n)
+    x_target = np.tile([tangential * 0.8, -tangential * 0.6, 0.8], n // 3)
+    x_target += rng.normal(scale=0.02, size=n)
+    g = -H @ x_target
+    mu, fz_max = 0.6, 1.5
+    A = ca.DM(a_sp, 0)
+    row = 0
+    for step in range(2):
+        for foot in range(2):
+            c = 6 * step + 3 * foot
+            for axis in (0, 1):
+                for sign in (1.0, -1.0):
+                    A[row, c + axis], A[row, c + 2] = sign, -mu
+                    row += 1
+    lbx = np.tile([-np.inf, -np.inf, 0.0], n // 3)
+    ubx = np.tile([np.inf, np.inf, fz_max], n // 3)
+    lba, uba = -np.inf * np.ones(a_sp.size1()), np.zeros(a_sp.size1())
+    return h_sp, a_sp, dict(h=ca.DM(H), g=g, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
+
+
+def _conic(plugin, h_sp, a_sp, q):
+    conic = ca.conic("c", plugin, {"h": ca.DM(q["h"]).sparsity(), "a": a_sp},
+                     SOLVER_OPTIONS[plugin])
+    return conic(**q)["x"].full().ravel()
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_synthetic_qp_with_several_active_constraints(seed):
+    h_sp, a_sp, q = _synthetic(seed, tangential=1.2)  # twice the friction coefficient
+    fast = fast_qp_function(ca.DM(q["h"]).sparsity(), a_sp)
+    x, status, path, n_active = fast(q["h"], q["g"], q["a"], q["lba"], q["uba"], q["lbx"],
+                                     q["ubx"])
+    x = x.full().ravel()
+    assert int(status) == STATUS_OK and int(path) == 1 and int(n_active) >= 4
+    for plugin in ("daqp", "qpoases"):
+        err = np.abs(x - _conic(plugin, h_sp, a_sp, q)).max() * FORCE_SCALE
+        assert err <= TOL_N, f"{plugin}: {err:.3g} N"
+    ax = ca.mtimes(q["a"], ca.DM(x)).full().ravel()
+    assert ax.max() <= 1e-9 and x[2::3].min() >= -1e-12
+
+
+def test_an_unconstrained_synthetic_qp_takes_the_fast_path():
+    h_sp, a_sp, q = _synthetic(3, tangential=0.2)  # well inside the pyramid
+    fast = fast_qp_function(ca.DM(q["h"]).sparsity(), a_sp)
+    x, status, path, n_active = fast(*(q[k] for k in ("h", "g", "a", "lba", "uba", "lbx",
+                                                      "ubx")))
+    assert int(status) == STATUS_OK and int(path) == 0 and int(n_active) == 0
+    np.testing.assert_allclose(x.full().ravel(), np.linalg.solve(q["h"].full(), -q["g"]),
+                               rtol=0, atol=1e-12)
+
+
+def test_status_of_infeasible_indefinite_and_non_finite_qps():
+    h_sp, a_sp, q = _synthetic(4, tangential=1.2)
+    fast = fast_qp_function(ca.DM(q["h"]).sparsity(), a_sp)
+
+    def status(**change):
+        args = {**q, **change}
+        return int(fast(*(args[k] for k in ("h", "g", "a", "lba", "uba", "lbx", "ubx")))[1])
+
+    lbx = q["lbx"].copy()
+    lbx[2] = 2.0  # above fz_max = 1.5
+    assert status(lbx=lbx) == STATUS_INFEASIBLE
+    assert status(h=-q["h"]) == STATUS_NOT_OPTIMAL
+    g = q["g"].copy()
+    g[4] = np.nan
+    assert status(g=g) == STATUS_NOT_FINITE
+
+
+# --------------------------------------------------------------------------------------------
+# No allocation; one source
+
+
+def _body(text: str) -> list[str]:
+    """The fast path's C body in ``text``, line by line without indentation (CasADi's code
+    generator indents what it copies)."""
+    start = text.index(BODY_START)
+    return [ln.strip() for ln in text[start:text.index(BODY_END, start)].splitlines()]
+
+
+@pytest.fixture(scope="module")
+def source() -> str:
+    qp = MpcProblem(10, 0.04).qp_function()
+    return fast_qp_source(qp.sparsity_out("H"), qp.sparsity_out("A"))
+
+
+def test_the_fast_path_allocates_nothing(source):
+    body = "\n".join(_body(source))
+    assert len(body) > 2000
+    assert not re.search(r"\b(malloc|calloc|realloc|free|alloca)\s*\(", body)
+    called = set(re.findall(r"\b([A-Za-z_]\w*)\s*\(", body))
+    nm = shutil.which("nm")
+    if nm is None:
+        pytest.skip("nm (binutils) is needed to read the DAQP archive")
+    archive = subprocess.run([nm, str(CASADI_DIR / "libdaqpstat.a")], capture_output=True,
+                             text=True, check=True).stdout
+    defined, undefined, obj = {}, {}, None
+    for line in archive.splitlines():
+        if line.endswith(".o:"):
+            obj = line[:-2]
+        elif line.split()[-2:-1] == ["T"]:
+            defined[line.split()[-1]] = obj
+        elif line.split()[:1] == ["U"]:
+            undefined.setdefault(obj, set()).add(line.split()[-1])
+    daqp_calls = {f for f in called if f in defined}
+    assert {"daqp_ldp", "update_d", "normalize_M"} <= daqp_calls
+    for f in daqp_calls:
+        if f == "daqp_default_settings":  # api.c: assigns the default tolerances, no malloc
+            continue
+        assert "malloc" not in undefined.get(defined[f], set()), (f, defined[f])
+
+
+def test_the_loop_codegen_and_fmu_compile_the_same_fast_path(source, controller, exported):
+    """The body CasADi copies into the generated C is the template's, in the controller library
+    (Python loop), in ``scalf codegen``'s folder and in the controller FMU's sources."""
+    body = _body(source)
+    with tempfile.TemporaryDirectory() as tmp:
+        c_file, _ = generate_c("scalf_controller", controller.functions, Path(tmp))
+        loop_c = c_file.read_text()
+    assert _body(loop_c) == body
+    assert "#include <daqp/api.h>" in loop_c and "#include <daqp/utils.h>" in loop_c
+    assert _body((exported.folder / "scalf_mpc.c").read_text()) == body
+
+    from scalf_casadi.fmu.build import GENERATED_NAME, _controller_recipe
+
+    cfg = load_scenario("trot-forward")
+    recipe = _controller_recipe(cfg.controller)
+    fmu_c = recipe.sources[f"{GENERATED_NAME}.c"]
+    assert _body(fmu_c) == body
+    with tempfile.TemporaryDirectory() as tmp:
+        c_file, _ = generate_c(GENERATED_NAME, controller.functions, Path(tmp))
+        assert fmu_c == c_file.read_text()
