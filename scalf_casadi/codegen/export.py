@@ -15,7 +15,7 @@ The folder builds with a C compiler and ``make`` alone (no Python, no CasADi ins
   of the controller functions; ``Makefile``, ``README.md``, ``manifest.json``.
 
 The text files other than the generated C are rendered from the package's templates
-(``scalf_casadi/codegen/templates/``: ``main.c.in``, ``Makefile.in``, ``README.md.in``).
+(``scalf_casadi/codegen/templates/``: ``main.c.in``, ``Makefile.in``, ``README*.md.in``).
 
 The folder is keyed by a hash of everything that shapes it (the generated C, the templates,
 the casadi version, the DAQP archive, the configuration the example is recorded from):
@@ -218,27 +218,15 @@ def template(name: str) -> str:
     return resources.files("scalf_casadi.codegen").joinpath(TEMPLATES, name).read_text()
 
 
-#: README text that depends on the MPC's QP solver: [CasADi's DAQP conic, the fast path].
-QP_SOLVE = ("solve the QP with DAQP",
-            "solve the QP exactly: the unconstrained optimum when it is feasible, else DAQP")
+#: README text that depends on the MPC's QP solver: [CasADi's DAQP conic, the fast path]; the
+#: paragraph on the QP solver is the template ``README-qp-daqp.md.in`` / ``README-qp-fast.md.in``.
+QP_SOLVE = ("solve the QP with DAQP", "solve the QP: fast path, else DAQP")
 STATUS_NOT_OPTIMAL_TEXT = (
-    "KKT conditions not met (checked\n  inside the function, tolerances in kN units)",
+    "KKT conditions not met (checked\n  inside the function, tolerances in kN units). On a "
+    "non-zero status keep the previous forces.",
     "not solved (the Hessian is not\n  positive definite, or DAQP hit its cycle or iteration "
-    "limit)")
-QP_NOTE = (
-    """The work vectors are the caller's; inside each call DAQP allocates and frees its own workspace
-(`malloc`/`free`), factorises the Hessian and ignores warm starts (CasADi's DAQP interface).
-Profiled with `perf` at horizon 10, most of a call is DAQP's set-up (`update_Rinv`, `update_M`:
-the inverse Cholesky factor and the constraint rows in its coordinates), not the QP's
-construction or the active-set iterations.""",
-    """The QP is solved by `scalf_fast_qp` (in `scalf_mpc.c`, from scalf_casadi's
-`control/templates/fast_qp.c.in`): one Cholesky factorisation of the Hessian H = R'R (DAQP's
-own loop), the unconstrained optimum -H^-1 g, and a check of every force bound and friction row.
-If none is violated that point is the optimum and DAQP is not called; on recorded trot runs this
-is every QP, in the 3.6 s after a pendulum impact five in six. Otherwise the factor is handed to
-DAQP: R^-1 in place, the friction rows in its coordinates from their two nonzeros each, then
-DAQP's dual active-set iterations (`daqp_ldp`). Its workspace lives in the caller's work vector
-`w`/`iw`: nothing is allocated in a call, and calls on separate work vectors are independent.""")
+    "limit). On a non-zero status keep\n  the previous forces.")
+QP_NOTE = ("README-qp-daqp.md.in", "README-qp-fast.md.in")
 
 
 def _layout_table(layout: Layout) -> str:
@@ -263,8 +251,10 @@ def readme_text(controller: Controller) -> str:
 
     fast = problem.solver == FAST
     return _render(
-        template("README.md.in"), QP_SOLVE=QP_SOLVE[fast], QP_NOTE=QP_NOTE[fast],
-        STATUS_NOT_OPTIMAL_TEXT=STATUS_NOT_OPTIMAL_TEXT[fast], CASADI_VERSION=ca.__version__, HORIZON=str(l_h),
+        template("README.md.in"), QP_SOLVE=QP_SOLVE[fast],
+        QP_NOTE=template(QP_NOTE[fast]).rstrip("\n"),
+        STATUS_NOT_OPTIMAL_TEXT=STATUS_NOT_OPTIMAL_TEXT[fast], CASADI_VERSION=ca.__version__,
+        HORIZON=str(l_h),
         DT=f"{problem.dt:g}", N_U=str(n_u), N_CON=str(problem.n_con), DEFAULT_OPT=DEFAULT_OPT,
         EXAMPLE_INPUT=EXAMPLE_INPUT, EXPECTED_OUTPUT=EXPECTED_OUTPUT, MPC=MPC_NAME,
         MPC_STEP=MPC_STEP, CTL=CONTROLLER_NAME, SENSE=SENSE, ACTUATE=ACTUATE,
@@ -307,11 +297,12 @@ def _code_files(controller: Controller, opt_level: str) -> dict[str, str]:
     n_u_all = controller.mpc.problem.n_u
     files = _generated_sources(controller)
     files["scalf_layout.h"] = layout_header()
-    files["main.c"] = _render(template("main.c.in"), CHECK_TOL=repr(CHECK_TOL_N), N_U_ALL=str(n_u_all),
-                              EXAMPLE_INPUT=EXAMPLE_INPUT,
+    files["main.c"] = _render(template("main.c.in"), CHECK_TOL=repr(CHECK_TOL_N),
+                              N_U_ALL=str(n_u_all), EXAMPLE_INPUT=EXAMPLE_INPUT,
                               U0_NAMES=", ".join(f'"{n}"' for n in U0_NAMES))
-    files["Makefile"] = _render(template("Makefile.in"), OPT=opt_level, MPC=MPC_NAME, CTL=CONTROLLER_NAME,
-                                EXAMPLE_INPUT=EXAMPLE_INPUT, EXPECTED_OUTPUT=EXPECTED_OUTPUT)
+    files["Makefile"] = _render(template("Makefile.in"), OPT=opt_level, MPC=MPC_NAME,
+                                CTL=CONTROLLER_NAME, EXAMPLE_INPUT=EXAMPLE_INPUT,
+                                EXPECTED_OUTPUT=EXPECTED_OUTPUT)
     files["README.md"] = readme_text(controller)
     return files
 

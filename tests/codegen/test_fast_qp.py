@@ -243,3 +243,24 @@ def test_the_loop_codegen_and_fmu_compile_the_same_fast_path(source, controller,
     with tempfile.TemporaryDirectory() as tmp:
         c_file, _ = generate_c(GENERATED_NAME, controller.functions, Path(tmp))
         assert fmu_c == c_file.read_text()
+
+
+def test_the_templates_are_package_data():
+    """The C, Makefile and README templates are files of the package, listed in pyproject's
+    package-data (so the wheel carries them)."""
+    import fnmatch
+    import tomllib
+    from importlib import resources
+
+    from scalf_casadi.config import REPO_ROOT
+
+    data = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())
+    patterns = data["tool"]["setuptools"]["package-data"]
+    for pkg in ("scalf_casadi.codegen", "scalf_casadi.control"):
+        files = [p.name for p in resources.files(pkg).joinpath("templates").iterdir()]
+        assert files, pkg
+        for name in files:
+            assert any(fnmatch.fnmatch(f"templates/{name}", pat) for pat in patterns[pkg]), name
+    names = {p.name for p in resources.files("scalf_casadi.codegen").joinpath(
+        "templates").iterdir()}
+    assert {"main.c.in", "Makefile.in", "README.md.in"} <= names
