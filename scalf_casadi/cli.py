@@ -435,7 +435,8 @@ def _cmd_bench_solvers(args: argparse.Namespace) -> int:
         print(_table(TABLE_HEADER, table_rows(results)))
         print(f"fast path: {int(stats.path.sum())} of {len(qps)} QPs took the DAQP fallback "
               f"({100 * stats.fallback_share:.1f} %), at most {int(stats.n_active.max())} active "
-              "constraints")
+              f"constraints; KKT-certified (outside the timing): {int((stats.kkt == 0).sum())} "
+              f"of {len(qps)}")
         for line in verdict_lines(results, name):
             print(line)
         print()

@@ -50,6 +50,7 @@ from scalf_casadi.control.mpc import (
     MpcProblem,
     MpcSolver,
     fast_qp_function,
+    kkt_status,
 )
 from scalf_casadi.model.state import MPC_INPUT, MPC_PARAMS
 
@@ -509,12 +510,15 @@ class FastPathStats:
         status: (n,) the fast path's status (0 solved).
         max_violation: (n,) largest violation of a bound or friction row by the unconstrained
             optimum -H^-1 g, kN (computed in numpy; <= 0: feasible).
+        kkt: (n,) :func:`~scalf_casadi.control.mpc.kkt_status` of the fast path's answer and
+            multipliers (0: certified optimal within ``KKT_TOL``).
     """
 
     path: np.ndarray
     n_active: np.ndarray
     status: np.ndarray
     max_violation: np.ndarray
+    kkt: np.ndarray
 
     @property
     def fallback_share(self) -> float:
@@ -522,17 +526,19 @@ class FastPathStats:
 
 
 def fast_path_stats(problem: MpcProblem, qps: QpSet) -> FastPathStats:
-    """Run the fast path's external on every QP of ``qps`` and check the unconstrained optimum
-    independently (numpy Cholesky)."""
+    """Run the fast path's external on every QP of ``qps``, certify each answer (KKT, with the
+    multipliers it returns) and check the unconstrained optimum independently (numpy)."""
     qp = problem.qp_function()
     fast = fast_qp_function(qp.sparsity_out("H"), qp.sparsity_out("A"))
     s = FORCE_SCALE
-    path, nact, status, viol = [], [], [], []
+    n = problem.n_u
+    path, nact, status, viol, kkt = [], [], [], [], []
     for x in qps.inputs:
         H, g, A, lba, uba, lbx, ubx = qp(x, qps.params)
         Hs, gs = H * (s * s), g * s
         b = [v / s for v in (lba, uba, lbx, ubx)]
-        _, st, p, na = fast(Hs, gs, A, *b)
+        u, st, p, na, lam = fast(Hs, gs, A, *b)
+        kkt.append(int(kkt_status(Hs, gs, A, *b, u, lam[n:], lam[:n])))
         path.append(int(p))
         nact.append(int(na))
         status.append(int(st))
@@ -542,4 +548,5 @@ def fast_path_stats(problem: MpcProblem, qps: QpSet) -> FastPathStats:
         with np.errstate(invalid="ignore"):
             viol.append(float(np.max(np.concatenate([lbx_ - xu, xu - ubx_, lba_ - ax,
                                                      ax - uba_]))))
-    return FastPathStats(np.array(path), np.array(nact), np.array(status), np.array(viol))
+    return FastPathStats(np.array(path), np.array(nact), np.array(status), np.array(viol),
+                         np.array(kkt))

@@ -36,12 +36,13 @@ Solvers (``MpcProblem.solver``):
 
 * ``fast`` (default): the exact fast path of ``templates/fast_qp.c.in``, a CasADi external
   whose C body the code generator copies into the generated C. It factorises H once
-  (Cholesky, DAQP's loop), takes the unconstrained optimum -H^-1 g and returns it when it
+  (Cholesky, in DAQP's layout), takes the unconstrained optimum -H^-1 g and returns it when it
   violates no bound and no friction row (tolerance :data:`FAST_QP_TOL`, in kN: 0, so what it
   returns is feasible, hence the QP's optimum); otherwise it hands the factor to DAQP (R^-1 in
   place, M = A R^-1 from A's two nonzeros per row) and runs DAQP's active-set iterations on a
   workspace in the caller's work vector (no allocation). Its status is the solver's own (no
-  KKT check in the graph; :func:`kkt_status` is the check the tests and the bench apply).
+  KKT check in the graph: :func:`kkt_status` on its multipliers is the check the tests and the
+  bench apply).
   Built with CasADi's Importer (the system C compiler, ``$CC`` or ``gcc``, about 1 s); without
   a compiler :meth:`MpcSolver.build` falls back to ``daqp`` with a warning.
 * ``daqp``, ``qpoases``: CasADi conic plugins (set up densely on every call), with the in-graph
@@ -327,7 +328,7 @@ class MpcSolver:
             if the fast path could not be compiled).
         qp: the SX Function ``mpc_qp`` (see :meth:`MpcProblem.qp_function`).
         conic: the QP solver on the kN-scaled QP: the fast path's external
-            ``(h, g, a, lba, uba, lbx, ubx) -> (x, status, path, n_active)`` (see
+            ``(h, g, a, lba, uba, lbx, ubx) -> (x, status, path, n_active, lam)`` (see
             :func:`fast_qp_function`) or a CasADi conic.
         mpc_step: MX Function ``mpc_step(mpc_input, mpc_params) -> (u0[6], u_all[6l], status)``,
             forces in N, W axes; status 0 = solved, 1 = non-finite solution, 2 = primal
@@ -377,7 +378,7 @@ class MpcSolver:
         Hs, gs = H * (s * s), g * s
         lbas, ubas, lbxs, ubxs = lba / s, uba / s, lbx / s, ubx / s
         if problem.solver == FAST:
-            x, status, _, _ = conic(Hs, gs, A, lbas, ubas, lbxs, ubxs)
+            x, status = conic(Hs, gs, A, lbas, ubas, lbxs, ubxs)[:2]
         else:
             sol = conic(h=Hs, g=gs, a=A, lba=lbas, uba=ubas, lbx=lbxs, ubx=ubxs)
             x = sol["x"]
@@ -445,6 +446,7 @@ def fast_qp_source(h_sp: ca.Sparsity, a_sp: ca.Sparsity) -> str:
         "SZ_W": str(sz_w), "SZ_IW": str(m + n + 1),
         "H_SP": _sparsity_c(h_sp), "A_SP": _sparsity_c(a_sp),
         "N_ROWS": _c_array(range(n)), "MA_ROWS": _c_array(range(ma)),
+        "M_ROWS": _c_array(range(m)),
         "H_COLIND": _c_array(h_sp.colind()), "H_ROW": _c_array(h_sp.row()),
         "H_NNZ": str(h_sp.nnz()), "A_COLIND": _c_array(a_sp.colind()),
         "A_ROW": _c_array(a_sp.row()), "A_NNZ": str(a_sp.nnz()),
@@ -462,9 +464,11 @@ def fast_qp_function(h_sp: ca.Sparsity, a_sp: ca.Sparsity,
                      compiler_options: dict[str, Any] | None = None) -> ca.Function:
     """The fast path as a CasADi external Function (QP in the solver's units, kN).
 
-    ``scalf_fast_qp(h, g, a, lba, uba, lbx, ubx) -> (x, status, path, n_active)``: h, a with the
-    patterns given, x [n]; status 0 solved, 1 non-finite, 2 infeasible, 3 not solved; path 0 fast
-    path, 1 DAQP; n_active the active constraints at the optimum. CasADi's Importer compiles the
+    ``scalf_fast_qp(h, g, a, lba, uba, lbx, ubx) -> (x, status, path, n_active, lam)``: h, a
+    with the patterns given, x [n]; status 0 solved, 1 non-finite, 2 infeasible, 3 not solved;
+    path 0 fast path, 1 DAQP; n_active the active constraints at the optimum; lam [n + m_A] the
+    multipliers of [bounds; rows] (CasADi's sign convention, 0 on the fast path) for
+    :func:`kkt_status`. CasADi's Importer compiles the
     rendered source with the system C compiler for the virtual machine (DAQP linked from the
     casadi wheel); code generation copies the C body instead (the generated file must include
     :data:`FAST_QP_INCLUDES`).
@@ -491,10 +495,10 @@ def fast_qp_function(h_sp: ca.Sparsity, a_sp: ca.Sparsity,
 def kkt_status(H, g, A, lba, uba, lbx, ubx, x, lam_a, lam_x):
     """KKT certificate of a QP solution (CasADi sign convention: lam < 0 at lower bounds).
 
-    Works on MX/SX expressions (the conics' ``mpc_step``) and on numbers (DM; the tests and the
-    bench check the fast path with it). Returns 0 if finite, primal feasible and
-    KKT-stationary/complementary within :data:`KKT_TOL`, else 1 (non-finite), 2 (infeasible)
-    or 3 (not optimal). Comparisons are written so that NaN fails them.
+    Works on MX/SX expressions (the conics' ``mpc_step``) and on numbers (DM: the tests and the
+    bench certify the fast path's answers with the multipliers it returns). Returns 0 if
+    finite, primal feasible and KKT-stationary/complementary within :data:`KKT_TOL`, else 1
+    (non-finite), 2 (infeasible) or 3 (not optimal). Comparisons are written so that NaN fails them.
     """
     return _kkt_status(H, g, A, lba, uba, lbx, ubx, x, lam_a, lam_x)
 

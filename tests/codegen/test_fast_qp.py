@@ -36,6 +36,7 @@ from scalf_casadi.control.mpc import (
     MpcSolver,
     fast_qp_function,
     fast_qp_source,
+    kkt_status,
 )
 
 FIXTURE = Path(__file__).parent / "data" / "mpc_qps.txt"
@@ -98,6 +99,8 @@ def test_the_fallback_is_taken_exactly_when_a_constraint_is_violated(qp_sets, na
     assert np.all(stats.n_active[stats.path == 0] == 0)
     assert np.all(stats.n_active[stats.path == 1] >= 1)
     assert np.all(stats.status == STATUS_OK)
+    # The KKT certificate the graph no longer computes: the answer and DAQP's multipliers.
+    assert np.all(stats.kkt == STATUS_OK)
 
 
 # --------------------------------------------------------------------------------------------
@@ -142,8 +145,9 @@ def _conic(plugin, h_sp, a_sp, q):
 def test_a_synthetic_qp_with_several_active_constraints(seed):
     h_sp, a_sp, q = _synthetic(seed, tangential=1.2)  # twice the friction coefficient
     fast = fast_qp_function(ca.DM(q["h"]).sparsity(), a_sp)
-    x, status, path, n_active = fast(q["h"], q["g"], q["a"], q["lba"], q["uba"], q["lbx"],
-                                     q["ubx"])
+    args = [q[k] for k in ("h", "g", "a", "lba", "uba", "lbx", "ubx")]
+    x, status, path, n_active, lam = fast(*args)
+    assert int(kkt_status(*args, x, lam[12:], lam[:12])) == STATUS_OK
     x = x.full().ravel()
     assert int(status) == STATUS_OK and int(path) == 1 and int(n_active) >= 4
     for plugin in ("daqp", "qpoases"):
@@ -156,8 +160,9 @@ def test_a_synthetic_qp_with_several_active_constraints(seed):
 def test_an_unconstrained_synthetic_qp_takes_the_fast_path():
     h_sp, a_sp, q = _synthetic(3, tangential=0.2)  # well inside the pyramid
     fast = fast_qp_function(ca.DM(q["h"]).sparsity(), a_sp)
-    x, status, path, n_active = fast(*(q[k] for k in ("h", "g", "a", "lba", "uba", "lbx",
-                                                      "ubx")))
+    x, status, path, n_active, lam = fast(*(q[k] for k in ("h", "g", "a", "lba", "uba", "lbx",
+                                                           "ubx")))
+    assert np.all(lam.full() == 0.0)
     assert int(status) == STATUS_OK and int(path) == 0 and int(n_active) == 0
     np.testing.assert_allclose(x.full().ravel(), np.linalg.solve(q["h"].full(), -q["g"]),
                                rtol=0, atol=1e-12)
