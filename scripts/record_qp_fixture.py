@@ -1,10 +1,11 @@
 """Record the MPC QPs of tests/codegen/data/mpc_qps.txt from closed-loop runs.
 
-Usage: ``python scripts/record_qp_fixture.py`` (about a minute: four short runs with the
-compiled controller). Keeps, per run of ``codegen.bench.FIXTURE_SOURCES`` (trot-forward, turn,
-payload from just before the load, pendulum from just before the first impact), every QP whose
-unconstrained optimum violates a constraint (the fast path's fallback) and up to
-``--per-set`` others spread evenly over the run. Prints what it kept.
+Usage: ``python scripts/record_qp_fixture.py`` (a few minutes: four short runs with the
+compiled controller, built first if needed). Keeps, per run of
+``codegen.bench.FIXTURE_SOURCES`` (trot-forward, turn, payload from just before the load,
+pendulum from just before the first impact), every QP whose unconstrained optimum violates a
+constraint (the fast path's fallback; at most ``--max-active``) and up to ``--per-set`` others
+spread evenly over the run. Prints what it kept.
 """
 
 from __future__ import annotations
