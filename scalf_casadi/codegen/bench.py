@@ -1,13 +1,17 @@
-"""The generated C MPC step against other QP solvers, on the same recorded QPs (issue 4).
+"""The generated C MPC step against other QP solvers, on the same recorded QPs (issues 4, 11).
 
 Every solver gets the same condensed QPs (``MpcProblem.qp_function`` at the recorded
 ``mpc_input``s) and answers with the whole force sequence U (6 l forces, N). Timed, one call per
 QP, with the garbage collector off:
 
-* ``generated C``: ``mpc_step`` of the controller's compiled library through ctypes, the call the
-  closed loop makes (QP construction and DAQP in C);
-* ``daqp (CasADi)``: ``MpcSolver.solve_all`` (the same call as ``solve``) on CasADi's virtual
-  machine, from Python: QP construction and DAQP;
+* ``fast path (C)``: ``mpc_step`` of the controller's compiled library through ctypes, the call
+  the closed loop makes (QP construction and the fast path of ``control/mpc.py`` in C: the
+  unconstrained optimum, DAQP handed the factor when a constraint is violated);
+* ``daqp (C)``: the same call on ``mpc_step`` built with CasADi's DAQP conic instead (the path
+  before the fast path: dense set-up of DAQP and the in-graph KKT check on every call),
+  compiled alone;
+* ``daqp (CasADi)``: ``MpcSolver.solve_all`` with the DAQP conic on CasADi's virtual machine,
+  from Python: QP construction and DAQP;
 * ``qpoases (CasADi)``: the same with ``MpcProblem(solver='qpoases')``: the reference of the
   error column;
 * ``proxsuite dense`` and ``osqp``: their own Python APIs on the numeric QP (built beforehand,
@@ -17,7 +21,11 @@ QP, with the garbage collector off:
   (``update`` + ``solve``), warm-started from the previous solution as OSQP does by default,
   with its default tolerances and with tight ones (1e-9, polished).
 
-Figures are those of one run on this machine; nothing is stored.
+Speed is reported as ratios to the qpOASES row measured in the same run (this machine's speed
+varies 4-5x from day to day), errors against qpOASES and against DAQP (``daqp (C)``, else
+``daqp (CasADi)``). :func:`fast_path_stats` adds the share of QPs that took the fallback.
+The QP sets are recorded from closed-loop runs (:data:`BENCH_SOURCES`: trot, pendulum impact) or
+read from a fixture (:func:`read_qp_sets`). Figures are those of one run; nothing is stored.
 """
 
 from __future__ import annotations
@@ -29,13 +37,21 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from scalf_casadi.codegen.build import load_functions
 from scalf_casadi.control.controller import Controller
-from scalf_casadi.control.mpc import FORCE_SCALE, STATUS_OK, MpcProblem, MpcSolver
+from scalf_casadi.control.mpc import (
+    FORCE_SCALE,
+    STATUS_OK,
+    MpcProblem,
+    MpcSolver,
+    fast_qp_function,
+    kkt_status,
+)
 from scalf_casadi.model.state import MPC_INPUT, MPC_PARAMS
 
 MEDIAN_REQUIREMENT_US = 150.0
@@ -44,6 +60,14 @@ MEDIAN_GOAL_US = 50.0
 """The project's goal for the generated C MPC step, us."""
 SPEEDUP_GOAL = 10.0
 """The project's goal: generated C this many times faster than qpOASES through CasADi."""
+#: Issue 11: the fast path's median speed-up over qpOASES (CasADi), per QP set.
+SPEEDUP_REQUIRED = {"trot": 5.0, "pendulum": 2.0}
+EXACT_TOL_N = 1e-6
+"""Issue 11: largest |U - U_daqp| of the fast path, N."""
+FAST = "fast path (C)"
+"""The row of the closed loop's generated C (the fast path)."""
+DAQP_C = "daqp (C)"
+"""The row of the generated C with CasADi's DAQP conic (the path before the fast path)."""
 REFERENCE = "qpoases (CasADi)"
 """The row whose solutions the error column compares against."""
 BIG = 1e20
@@ -206,7 +230,17 @@ def _generated_c(controller, problem, inputs, params, numeric):
     def fn(i):
         _, u_all, status = mpc(inputs[i], params)
         return u_all, status[0] == STATUS_OK
-    return "mpc_step in C via ctypes (QP build + DAQP)", fn
+    return f"mpc_step in C via ctypes (QP build + {problem.solver})", fn
+
+
+def _daqp_c(controller, problem, inputs, params, numeric):
+    built = MpcSolver.build(MpcProblem(problem.horizon, problem.dt, solver="daqp"))
+    mpc = load_functions("scalf_mpc_daqp", [built.mpc_step])["mpc_step"]
+
+    def fn(i):
+        _, u_all, status = mpc(inputs[i], params)
+        return u_all, status[0] == STATUS_OK
+    return "mpc_step in C via ctypes (QP build + DAQP conic + KKT)", fn
 
 
 def _casadi(solver: str):
@@ -265,7 +299,8 @@ def _osqp(tight: bool):
 
 
 SOLVERS: dict[str, Callable] = {
-    "generated C": _generated_c,
+    FAST: _generated_c,
+    DAQP_C: _daqp_c,
     "daqp (CasADi)": _casadi("daqp"),
     REFERENCE: _casadi("qpoases"),
     "proxsuite dense": _proxsuite(True),
@@ -278,9 +313,10 @@ NUMERIC_SOLVERS = ("proxsuite dense", "proxsuite no-precond", "osqp", "osqp tigh
 """Rows that take the numeric QP (built beforehand, outside the timing)."""
 
 
-def max_errors(results: list[SolverResult]) -> dict[str, float]:
-    """Largest |U - U_ref| over the QPs both solved, N, per solver (reference: qpOASES)."""
-    ref = next((r for r in results if r.name == REFERENCE), None)
+def max_errors(results: list[SolverResult], reference: str = REFERENCE) -> dict[str, float]:
+    """Largest |U - U_ref| over the QPs both solved, N, per solver (default reference: qpOASES;
+    NaN where the reference row is absent)."""
+    ref = next((r for r in results if r.name == reference), None)
     if ref is None:
         return {r.name: float("nan") for r in results}
     out = {}
@@ -291,35 +327,226 @@ def max_errors(results: list[SolverResult]) -> dict[str, float]:
     return out
 
 
+def daqp_reference(results: list[SolverResult]) -> str:
+    """The DAQP row the exactness of the fast path is judged against."""
+    names = [r.name for r in results]
+    return DAQP_C if DAQP_C in names else "daqp (CasADi)"
+
+
+def _speedup(ref: SolverResult | None, r: SolverResult, p99: bool = False) -> str:
+    if ref is None:
+        return "n/a"
+    return (f"{ref.p99_us / r.p99_us:.2f}" if p99 else f"{ref.median_us / r.median_us:.2f}")
+
+
+TABLE_HEADER = ("solver", "what is timed", "median us", "p99 us", "x qpOASES median",
+                "x qpOASES p99", "max err N", "err vs DAQP N", "failed")
+"""Columns of :func:`table_rows` (speed-ups: qpOASES time / this row's, same run)."""
+
+
 def table_rows(results: list[SolverResult]) -> list[tuple[str, ...]]:
-    """Rows (solver, what is timed, median, p99, max error, failed, ratio) for printing."""
+    """Rows of :data:`TABLE_HEADER` for printing (errors: max |U - U_ref|, N)."""
     errs = max_errors(results)
-    base = next((r for r in results if r.name == "generated C"), None)
+    dref = daqp_reference(results)
+    errs_d = max_errors(results, dref)
+    ref = next((r for r in results if r.name == REFERENCE), None)
     rows = []
     for r in results:
-        ratio = "1.00" if r is base else (f"{r.median_us / base.median_us:.2f}"
-                                          if base is not None else "n/a")
-        rows.append((r.name, r.how, f"{r.median_us:.1f}", f"{r.p99_us:.1f}",
+        rows.append((r.name, r.how, f"{r.median_us:.1f}", f"{r.p99_us:.1f}", _speedup(ref, r),
+                     _speedup(ref, r, p99=True),
                      "reference" if r.name == REFERENCE else f"{errs[r.name]:.2g}",
-                     str(r.failed), ratio))
+                     "reference" if r.name == dref else f"{errs_d[r.name]:.2g}",
+                     str(r.failed)))
     return rows
 
 
-def verdict_lines(results: list[SolverResult]) -> list[str]:
-    """The issue's and the project's targets against the measured figures."""
+def verdict_lines(results: list[SolverResult], qp_set: str | None = None) -> list[str]:
+    """The issues' and the project's targets against the measured figures.
+
+    Args:
+        results: the rows of one QP set.
+        qp_set: its name; ``trot`` and ``pendulum`` have the speed-ups of
+            :data:`SPEEDUP_REQUIRED`.
+    """
     by = {r.name: r for r in results}
-    c = by.get("generated C")
+    c = by.get(FAST)
     if c is None:
         return []
     ok = lambda b: "ok" if b else "MISSED"  # noqa: E731
-    lines = [f"generated C median {c.median_us:.1f} us: requirement <= {MEDIAN_REQUIREMENT_US:.0f}"
+    lines = [f"{FAST} median {c.median_us:.1f} us: requirement <= {MEDIAN_REQUIREMENT_US:.0f}"
              f" us {ok(c.median_us <= MEDIAN_REQUIREMENT_US)}, goal <= {MEDIAN_GOAL_US:.0f} us "
              f"{ok(c.median_us <= MEDIAN_GOAL_US)}"]
     if REFERENCE in by:
         sp = by[REFERENCE].median_us / c.median_us
-        lines.append(f"generated C vs {REFERENCE}: {sp:.1f}x faster (median), goal "
+        need = SPEEDUP_REQUIRED.get(qp_set or "")
+        req = f"required {need:g}x {ok(sp >= need)}, " if need else ""
+        lines.append(f"{FAST} vs {REFERENCE}: {sp:.1f}x faster (median), {req}goal "
                      f"{SPEEDUP_GOAL:.0f}x {ok(sp >= SPEEDUP_GOAL)}")
-    if "daqp (CasADi)" in by:
-        lines.append(f"generated C vs daqp (CasADi) from Python: "
-                     f"{by['daqp (CasADi)'].median_us / c.median_us:.1f}x faster (median)")
+    dref = daqp_reference(results)
+    if dref in by:
+        err = max_errors(results, dref)[FAST]
+        lines.append(f"{FAST} vs {dref}: {by[dref].median_us / c.median_us:.1f}x faster "
+                     f"(median), max |dU| {err:.2g} N: required <= {EXACT_TOL_N:g} N "
+                     f"{ok(err <= EXACT_TOL_N)}")
     return lines
+
+
+# --------------------------------------------------------------------------------------------
+# Recorded QP sets (trot, pendulum, ...): recorded from closed-loop runs, or read from a fixture
+
+
+@dataclass(frozen=True)
+class QpSource:
+    """Where a set of QPs is recorded from.
+
+    Attributes:
+        scenario: scenario name (``scenarios/<name>.toml``).
+        overrides: ``KEY=VALUE`` overrides (e.g. the duration).
+        t_start: first controller time kept, s (e.g. just before an impact).
+    """
+
+    scenario: str
+    overrides: tuple[str, ...] = ()
+    t_start: float = 0.0
+
+
+@dataclass(frozen=True)
+class QpSet:
+    """Recorded MPC inputs of one run (the QPs are ``mpc_qp`` at them).
+
+    Attributes:
+        name: label of the set (its scenario).
+        inputs: (n, MPC_INPUT.size) ``mpc_input`` of every kept solve.
+        times: (n,) controller time of each, s.
+        params: (MPC_PARAMS.size,) ``mpc_params`` of the run.
+    """
+
+    name: str
+    inputs: np.ndarray
+    times: np.ndarray
+    params: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.inputs)
+
+
+#: ``scalf bench --solvers``: the trot QPs (no active constraint on recorded runs) and the
+#: pendulum QPs (an impact: about a third with active friction or force constraints).
+BENCH_SOURCES: dict[str, QpSource] = {
+    "trot": QpSource("trot-forward", ("duration=4.0",)),
+    "pendulum": QpSource("pendulum", ("duration=11.5",), t_start=7.9),
+}
+#: The fixture of ``tests/codegen/data/mpc_qps.txt`` (``scripts/record_qp_fixture.py``).
+FIXTURE_SOURCES: dict[str, QpSource] = {
+    "trot-forward": QpSource("trot-forward", ("duration=3.0",)),
+    "turn": QpSource("turn", ("duration=3.0",)),
+    "payload": QpSource("payload", ("duration=12.0",), t_start=9.8),
+    "pendulum": QpSource("pendulum", ("duration=11.5",), t_start=7.9),
+}
+
+
+def record_qp_set(name: str, source: QpSource, backend: str | None = None) -> QpSet:
+    """Run ``source`` in closed loop and keep the MPC inputs from ``t_start`` on.
+
+    Raises:
+        RuntimeError: the run fell or kept no solve.
+    """
+    from scalf_casadi.config import load_scenario
+    from scalf_casadi.sim.record import record_mpc_inputs
+
+    cfg = load_scenario(source.scenario, list(source.overrides))
+    rec = record_mpc_inputs(cfg, backend=backend)
+    keep = rec.times >= source.t_start
+    if rec.fell or not keep.any():
+        raise RuntimeError(f"recording {source.scenario}: "
+                           f"{'the run fell' if rec.fell else 'no MPC solve kept'}")
+    return QpSet(name, rec.inputs[keep], rec.times[keep], rec.params)
+
+
+def write_qp_sets(path, sets: Sequence[QpSet], header: Sequence[str] = ()) -> None:
+    """Write QP sets as text: ``params NAME v...`` once per set, then ``qp NAME t v...`` lines
+    (``%.17g``: read back bit for bit)."""
+    lines = [f"# {h}" for h in header]
+    lines += [f"# params NAME: {MPC_PARAMS.size} values of mpc_params (layout MPC_PARAMS); "
+              f"qp NAME t: controller time, s, then {MPC_INPUT.size} values of mpc_input "
+              "(layout MPC_INPUT)"]
+    fmt = lambda v: " ".join(f"{float(x):.17g}" for x in v)  # noqa: E731
+    for s in sets:
+        lines.append(f"params {s.name} {fmt(s.params)}")
+        lines += [f"qp {s.name} {t:.17g} {fmt(x)}" for t, x in zip(s.times, s.inputs)]
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def read_qp_sets(path) -> dict[str, QpSet]:
+    """The QP sets of a file written by :func:`write_qp_sets`, by name, in file order."""
+    params: dict[str, np.ndarray] = {}
+    rows: dict[str, list[tuple[float, np.ndarray]]] = {}
+    for line in Path(path).read_text().splitlines():
+        tok = line.split("#", 1)[0].split()
+        if not tok:
+            continue
+        if tok[0] == "params":
+            params[tok[1]] = np.array(tok[2:], dtype=float)
+        elif tok[0] == "qp":
+            rows.setdefault(tok[1], []).append((float(tok[2]), np.array(tok[3:], dtype=float)))
+        else:
+            raise ValueError(f"{path}: unknown line kind {tok[0]!r}")
+    out = {}
+    for name, r in rows.items():
+        inputs = np.array([x for _, x in r]).reshape(-1, MPC_INPUT.size)
+        if params[name].size != MPC_PARAMS.size:
+            raise ValueError(f"{path}: params of {name} has {params[name].size} values")
+        out[name] = QpSet(name, inputs, np.array([t for t, _ in r]), params[name])
+    return out
+
+
+@dataclass(frozen=True)
+class FastPathStats:
+    """What the fast path did on each QP of a set (evaluated on the numeric QP, kN).
+
+    Attributes:
+        path: (n,) 0 unconstrained optimum returned, 1 DAQP fallback.
+        n_active: (n,) active constraints at the optimum.
+        status: (n,) the fast path's status (0 solved).
+        max_violation: (n,) largest violation of a bound or friction row by the unconstrained
+            optimum -H^-1 g, kN (computed in numpy; <= 0: feasible).
+        kkt: (n,) :func:`~scalf_casadi.control.mpc.kkt_status` of the fast path's answer and
+            multipliers (0: certified optimal within ``KKT_TOL``).
+    """
+
+    path: np.ndarray
+    n_active: np.ndarray
+    status: np.ndarray
+    max_violation: np.ndarray
+    kkt: np.ndarray
+
+    @property
+    def fallback_share(self) -> float:
+        return float(np.mean(self.path)) if len(self.path) else float("nan")
+
+
+def fast_path_stats(problem: MpcProblem, qps: QpSet) -> FastPathStats:
+    """Run the fast path's external on every QP of ``qps``, certify each answer (KKT, with the
+    multipliers it returns) and check the unconstrained optimum independently (numpy)."""
+    qp = problem.qp_function()
+    fast = fast_qp_function(qp.sparsity_out("H"), qp.sparsity_out("A"))
+    s = FORCE_SCALE
+    n = problem.n_u
+    path, nact, status, viol, kkt = [], [], [], [], []
+    for x in qps.inputs:
+        H, g, A, lba, uba, lbx, ubx = qp(x, qps.params)
+        Hs, gs = H * (s * s), g * s
+        b = [v / s for v in (lba, uba, lbx, ubx)]
+        u, st, p, na, lam = fast(Hs, gs, A, *b)
+        kkt.append(int(kkt_status(Hs, gs, A, *b, u, lam[n:], lam[:n])))
+        path.append(int(p))
+        nact.append(int(na))
+        status.append(int(st))
+        xu = -np.linalg.solve(Hs.full(), gs.full().ravel())
+        ax = A.full() @ xu
+        lba_, uba_, lbx_, ubx_ = (v.full().ravel() for v in b)
+        with np.errstate(invalid="ignore"):
+            viol.append(float(np.max(np.concatenate([lbx_ - xu, xu - ubx_, lba_ - ax,
+                                                     ax - uba_]))))
+    return FastPathStats(np.array(path), np.array(nact), np.array(status), np.array(viol),
+                         np.array(kkt))
