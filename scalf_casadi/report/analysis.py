@@ -51,14 +51,17 @@ from scalf_casadi.report.experiments import (
     COLUMNS,
     HO_COMS,
     HO_PAYLOADS,
+    HO_PAYLOADS_WIDE,
     VB_COMS,
     VC_FORCE,
     VC_POSITION,
+    VC_WRENCH,
     VD_SPEEDS,
     VE_COMS,
     VE_MASSES_KG,
     Experiment,
     ve_id,
+    ve_wrench_id,
 )
 from scalf_casadi.report.stats import (
     PAPER_BAND_M,
@@ -87,7 +90,26 @@ VC_FACTOR = 2.0
 UNLOAD_BOUND_PCT = 12.0
 """After unloading the estimate is back within this % of the mass of zero (our criterion)."""
 CM = 100.0
-METHOD_KIND = {"paper": "a", "tuned": "b"}
+METHOD_KIND = {"paper": "a", "tuned": "b", "wrench": "b"}
+METHODS = ("paper", "tuned", "wrench")
+"""The CoM estimators side by side: the paper's (faithful), ours on the paper's family (tuned),
+and the wrench estimator (issue 9)."""
+
+# Issue 9's own criteria for the wrench estimator (kind d).
+I9_BAND_TIME_S = 1.5
+"""Both axes within 0.6 / 0.5 cm <= 1.5 s after the trot starts, to the end."""
+I9_ERROR_CM = 0.5
+"""Final error per axis, cm."""
+I9_MASS_PCT = 3.0
+"""Mass error, worst case, % of the payload."""
+I9_POSITION_CM = 3.0
+"""Payload position error, cm."""
+I9_LATENCY_S = 0.3
+"""Load and unload confirmed within this of the truth, s."""
+I9_IMPACT_RECOVERY_S = 1.0
+"""The CoM back in the band within this after each strike, s."""
+I9_CALIBRATION = 0.9
+"""After convergence |error| < 2 sigma in at least this fraction of the samples."""
 
 
 def _nan(x: Any) -> float:
@@ -133,7 +155,8 @@ def _check(section: str, claim: str, paper_text: str, ours: str, ok: bool | None
 
 
 def _method_label(method: str) -> str:
-    return {"paper": "paper's method", "tuned": "our method", "none": "no adaptation"}[method]
+    return {"paper": "paper's method", "tuned": "our method", "none": "no adaptation",
+            "wrench": "wrench estimator (ours)"}[method]
 
 
 def _series(r: dict, name: str) -> np.ndarray:
@@ -213,7 +236,9 @@ def _com_run(r: dict | None) -> dict:
             "convergence_s": band.get("convergence_after_trot_s"),
             "convergence_from_t0_s": band.get("convergence_s"),
             "convergence_1cm_s": com.get("convergence_1cm_s", com.get("convergence_time_s")),
-            "fell": r["metrics"]["fell"]}
+            "fell": r["metrics"]["fell"], "calibration": com.get("calibration"),
+            "sigma_cm": com.get("sigma_cm"),
+            "false_events": len(r["metrics"].get("false_events") or [])}
 
 
 # --------------------------------------------------------------------------------------------
@@ -256,7 +281,8 @@ def analyze_va(g: Group) -> dict:
     out: dict[str, Any] = {"runs": {}, "methods": {}}
     checks = []
     for method, base, pend in (("paper", "va-paper", "va-pendulum-paper"),
-                               ("tuned", "va-tuned", "va-pendulum-tuned")):
+                               ("tuned", "va-tuned", "va-pendulum-tuned"),
+                               ("wrench", "va-wrench", "va-pendulum-wrench")):
         if not g.has(base):
             continue
         kind = METHOD_KIND[method]
@@ -296,6 +322,12 @@ def analyze_va(g: Group) -> dict:
                                      "no fall", f"{fell} of {len(pends)} fell",
                                      fell == 0 and len(good) == len(pends), "d"))
         out["methods"][method] = m
+        if method == "wrench":
+            checks += _i9_com_checks("V-A", runs, "V-A CoM", "tuning")
+            for case in (pend, "va-push100-wrench"):
+                if g.has(case):
+                    out["runs"].update(g.status(case))
+                    checks += _i9_impact_checks(case, g.results(case))
     # Direction (c): the paper's method against no adaptation.
     wb = "va-paper" if g.has("va-paper") else "va-tuned"
     if g.has(wb) and g.has("va-no-adapt"):
@@ -350,7 +382,7 @@ def _drift_speed(r: dict, cfg: Any) -> float | None:
 def analyze_vb(g: Group) -> dict:
     out: dict[str, Any] = {"methods": {}}
     checks = []
-    for method in ("paper", "tuned"):
+    for method in METHODS:
         cases = []
         for i, (x, y) in enumerate(VB_COMS, start=1):
             base = f"vb-{method}-com{i}"
@@ -384,7 +416,10 @@ def analyze_vb(g: Group) -> dict:
 
 def analyze_vc(g: Group) -> dict:
     rows, checks = [], []
-    for kind_, exps in (("force", VC_FORCE), ("position", VC_POSITION)):
+    wrench_force = tuple(e for e in VC_WRENCH if "force" in e.tags)
+    wrench_pos = tuple(e for e in VC_WRENCH if "position" in e.tags)
+    for kind_, exps in (("force", VC_FORCE), ("position", VC_POSITION),
+                        ("force", wrench_force), ("position", wrench_pos)):
         for k, e in enumerate(exps):
             if not g.has(e.base):
                 continue
@@ -392,7 +427,8 @@ def analyze_vc(g: Group) -> dict:
             row: dict[str, Any] = {
                 "id": e.base, "kind": kind_, "force_mean_n": cfg.noise.force_mean,
                 "force_std_n": cfg.noise.force_std,
-                "position_std_mm": 1e3 * cfg.noise.position_std, "runs": g.status(e.base)}
+                "position_std_mm": 1e3 * cfg.noise.position_std, "runs": g.status(e.base),
+                "method": e.method}
             if kind_ == "force":
                 row["paper_error_cm"] = list(paper.TABLE2_FORCE_ERROR_CM[
                     paper.TABLE2_FORCE_STD_N.index(cfg.noise.force_std)])
@@ -412,7 +448,17 @@ def analyze_vc(g: Group) -> dict:
             row["force_residual_n"] = {
                 "mean": seed_stats([x.get("mean") for x in res if x])["median"],
                 "std": seed_stats([x.get("std") for x in res if x])["median"]}
-            if kind_ == "force":
+            if kind_ == "force" and e.method == "wrench":
+                label = f"force sigma {cfg.noise.force_std:g} N, wrench estimator"
+                med = [row[f"convergence_error_{a}_cm"]["median"] for a in "xy"]
+                worst = [row[f"convergence_error_{a}_cm"]["worst"] for a in "xy"]
+                pv = row["paper_error_cm"]
+                checks.append(_check(
+                    "V-C", f"{label}: eq. 25 error no larger than the paper's (worst over "
+                    f"{len(per)} seeds)", _xy(pv) + " cm", f"{_xy(med)} cm (worst {_xy(worst)})",
+                    all(_fin(o) and o <= p for o, p in zip(worst, pv))
+                    if all(_fin(o) for o in worst) else None, "b"))
+            elif kind_ == "force":
                 label = f"force sigma {cfg.noise.force_std:g} N"
                 for q, pk, name in (("convergence_error", "paper_error_cm", "eq. 25"),
                                     ("whisker_error", "paper_whisker_cm", "eq. 26")):
@@ -428,7 +474,7 @@ def analyze_vc(g: Group) -> dict:
                         ok if all(_fin(o) for o in med) else None, "a"))
             rows.append(row)
     out: dict[str, Any] = {"rows": rows}
-    force = [r for r in rows if r["kind"] == "force"]
+    force = [r for r in rows if r["kind"] == "force" and r["method"] == "paper"]
     if len(force) >= 2:
         sig = [r["force_std_n"] for r in force]
         ours = [r["convergence_error_x_cm"]["median"] for r in force]
@@ -514,7 +560,7 @@ def analyze_vd(g: Group) -> dict:
     out: dict[str, Any] = {"runs": {}, "speeds": {}}
     checks = []
     for speed, (vx, vy) in VD_SPEEDS.items():
-        for method in ("paper", "tuned"):
+        for method in METHODS:
             base = f"vd-{method}-{speed}"
             if not g.has(base):
                 continue
@@ -607,6 +653,20 @@ def payload_case(r: dict | None, cfg: Any) -> dict:
     loads = [d for d in times if d >= load and (unload < 0 or d < unload)]
     case["detection_delay_s"] = loads[0] - load if loads else None
     case["fell"] = r["metrics"]["fell"]
+    wrench = cfg.controller.com.method == "wrench"
+    case["method"] = cfg.controller.com.method
+    if wrench:  # the wrench estimator: a missed payload is a 100 % error, not a missing one
+        pm = r["metrics"]["payload"]
+        m_id = m_id if _fin(m_id) else 0.0
+        case["identified_kg"] = m_id
+        case["error_pct"] = percent_error(m_id, cfg.payload.mass)
+        case["detection_delay_s"] = pm.get("load_latency_s")
+        pe = pm.get("position_error_m")
+        case["position_error_cm"] = CM * pe if _fin(pe) else None
+        case["mass_calibration"] = pm.get("mass_calibration")
+        case["false_events"] = len(r["metrics"].get("false_events") or [])
+    if _fin(case.get("identified_kg")):
+        case["error_kg"] = abs(case["identified_kg"] - cfg.payload.mass)
     case["payload_applied"] = bool(np.nanmax(_series(r, "truth_m_pyl")) > 0.0)
     c = _series(r, "est_com")
     w = (t >= load - PRE_LOAD_WINDOW_S) & (t < load)
@@ -615,6 +675,8 @@ def payload_case(r: dict | None, cfg: Any) -> dict:
     if unload >= 0:
         unl = [d for d in times if d >= unload]
         case["unload_detection_delay_s"] = unl[0] - unload if unl else None
+        if wrench:
+            case["unload_detection_delay_s"] = r["metrics"]["payload"].get("unload_latency_s")
         case["after_unload_kg"] = float(est[-1])
         case["after_unload_pct"] = 100.0 * abs(float(est[-1])) / cfg.payload.mass
     return case
@@ -684,7 +746,7 @@ def analyze_ve(g: Group) -> dict:
     """Table 3 twice: the paper's eq. 24 (kind a) and our impulse method (kind b)."""
     out: dict[str, Any] = {}
     checks: list[dict] = []
-    for key, eq24 in (("eq24", True), ("default", False)):
+    for key, eq24 in (("eq24", True), ("default", False), ("wrench", None)):
         grid, cases = [], []
         method = None
         for i, (cx, cy) in enumerate(VE_COMS, start=1):
@@ -693,7 +755,7 @@ def analyze_ve(g: Group) -> dict:
                                    "cases": []}
             pre = []
             for j, m in enumerate(VE_MASSES_KG):
-                base = ve_id(i, m, eq24)
+                base = ve_wrench_id(i, m) if eq24 is None else ve_id(i, m, eq24)
                 if not g.has(base):
                     continue
                 per = [payload_case(r, c) for _, r, c in g.all(base)]
@@ -712,7 +774,7 @@ def analyze_ve(g: Group) -> dict:
                         c0["identified_kg"], c0["error_pct"] = (worst["identified_kg"],
                                                                 worst["error_pct"])
                     for k2 in ("after_unload_pct", "unload_detection_delay_s",
-                               "detection_delay_s"):
+                               "detection_delay_s", "position_error_cm"):
                         st = seed_stats([p.get(k2) for p in per])
                         c0[k2] = st["worst"]
                     c0["fell"] = any(p.get("fell") for p in per)
@@ -725,10 +787,16 @@ def analyze_ve(g: Group) -> dict:
                 grid.append(row)
         if not cases:
             continue
-        label = ("com-shift, the paper's eq. 24 (settled)" if eq24 else "impulse, ours")
+        label = {True: "com-shift, the paper's eq. 24 (settled)", False: "impulse, ours",
+                 None: "wrench estimator, position not told"}[eq24]
         counts, ch = _payload_checks(cases, label, "a" if eq24 else "b", "paper's case", True)
         out[key] = {"method": method, "grid": grid, "counts": counts, "label": label}
         checks += ch
+        if eq24 is None:
+            flat = [p for c in cases for p in c.get("seeds", [c])]
+            i9, ich = _i9_payload_checks(flat, "Table 3, 20 cases", "V-E", "paper's case")
+            out[key]["issue9"] = i9
+            checks += ich
     out["checks"] = checks
     return out
 
@@ -736,7 +804,7 @@ def analyze_ve(g: Group) -> dict:
 def analyze_heldout(g: Group) -> dict:
     out: dict[str, Any] = {"com": {}, "payload": {}}
     checks = []
-    for method in ("paper", "tuned"):
+    for method in METHODS:
         cases = []
         for k, c in enumerate(HO_COMS, start=1):
             base = f"ho-com{k}-{method}"
@@ -771,10 +839,18 @@ def analyze_heldout(g: Group) -> dict:
                    f" s; {sum(1 for v in conv['values'] if _fin(v) and v <= 3.0)} of {n} met",
                    _fin(conv["worst"]) and conv["worst"] <= paper.VA_CONVERGENCE_TIME_S, kind,
                    "held-out")]
-    for eq24 in (True, False):
+        if method == "wrench":
+            checks += _i9_com_checks("held-out", flat, f"{len(cases)} held-out CoMs",
+                                     "held-out")
+    for key, prefix, suffix, draws in (("eq24", "ho", "eq24", HO_PAYLOADS),
+                                       ("impulse", "ho", "impulse", HO_PAYLOADS),
+                                       ("wrench", "ho", "wrench", HO_PAYLOADS),
+                                       ("impulse150", "ho150", "impulse", HO_PAYLOADS_WIDE),
+                                       ("wrench150", "ho150", "wrench", HO_PAYLOADS_WIDE)):
+        eq24 = key == "eq24"
         cases = []
-        for k, case in enumerate(HO_PAYLOADS, start=1):
-            base = f"ho-pyl{k}-{'eq24' if eq24 else 'impulse'}"
+        for k, case in enumerate(draws, start=1):
+            base = f"{prefix}-pyl{k}-{suffix}"
             if g.has(base):
                 for _, r, cfg in g.all(base):
                     pc = payload_case(r, cfg)
@@ -783,12 +859,172 @@ def analyze_heldout(g: Group) -> dict:
                     cases.append(pc)
         if not cases:
             continue
-        label = "held-out, " + ("com-shift, the paper's eq. 24 (cabin told)" if eq24
-                                else "impulse, ours")
-        counts, ch = _payload_checks(cases, label, "a" if eq24 else "b", "held-out", False)
-        out["payload"]["eq24" if eq24 else "impulse"] = {"cases": cases, "counts": counts}
+        label = "held-out" + ("" if prefix == "ho" else " 0-150 kg") + ", " + {
+            "eq24": "com-shift, the paper's eq. 24 (cabin told)", "impulse": "impulse, ours",
+            "wrench": "wrench estimator, position not told"}[suffix]
+        counts, ch = _payload_checks(cases, label, "a" if eq24 else "b", "held-out",
+                                     suffix == "wrench")
+        out["payload"][key] = {"cases": cases, "counts": counts, "label": label}
         checks += ch
+        if suffix == "wrench":
+            i9, ich = _i9_payload_checks(cases, label, "held-out", "held-out")
+            out["payload"][key]["issue9"] = i9
+            checks += ich
+    out["decision"] = _decision(out)
     out["checks"] = checks
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Issue 9: the wrench estimator's own criteria (kind d) and the default decision
+
+
+def _i9_com_checks(section: str, runs: list[dict], label: str, set_: str) -> list[dict]:
+    """Band <= 1.5 s after the trot start, final error <= 0.5 cm, calibration >= 90 %."""
+    n = len(runs)
+    if not n:
+        return []
+    conv = seed_stats([r["convergence_s"] for r in runs])
+    ex = seed_stats([r["error_cm"][0] for r in runs])
+    ey = seed_stats([r["error_cm"][1] for r in runs])
+    cal = [r.get("calibration") or [None, None] for r in runs]
+    cx = seed_stats([c[0] for c in cal])
+    cy = seed_stats([c[1] for c in cal])
+    lab = f"[issue 9, wrench] {label}"
+    return [
+        _check(section, f"{lab}: both axes within 0.6 / 0.5 cm <= {I9_BAND_TIME_S:g} s after the "
+               "trot start, to the end", f"(ours: <= {I9_BAND_TIME_S:g} s; paper < 3 s)",
+               f"median {_fmt(conv['median'])} s, worst "
+               f"{_fmt(conv['worst']) if not conv['n_missing'] else 'not converged'}; "
+               f"{sum(1 for v in conv['values'] if _fin(v) and v <= I9_BAND_TIME_S)} of {n} met",
+               _fin(conv["worst"]) and conv["worst"] <= I9_BAND_TIME_S, "d", set_),
+        _check(section, f"{lab}: final error <= {I9_ERROR_CM:g} cm per axis",
+               f"(ours: <= {I9_ERROR_CM:g} cm)",
+               f"x median {_fmt(ex['median'])}, worst {_fmt(ex['worst'])} cm; y median "
+               f"{_fmt(ey['median'])}, worst {_fmt(ey['worst'])} cm",
+               _fin(ex["worst"]) and _fin(ey["worst"]) and max(ex["worst"], ey["worst"])
+               <= I9_ERROR_CM, "d", set_),
+        _check(section, f"{lab}: calibrated, |error| < 2 sigma in >= "
+               f"{100 * I9_CALIBRATION:.0f} % of the samples after convergence (per axis)",
+               f"(ours: >= {100 * I9_CALIBRATION:.0f} %)",
+               f"x median {_fmt(_pct(cx['median']), '.0f')} %, lowest "
+               f"{_fmt(_pct(_lowest(cx)), '.0f')} %; y median {_fmt(_pct(cy['median']), '.0f')} %, "
+               f"lowest {_fmt(_pct(_lowest(cy)), '.0f')} % (n/a: not converged)",
+               _fin(_lowest(cx)) and _fin(_lowest(cy)) and min(_lowest(cx), _lowest(cy))
+               >= I9_CALIBRATION, "d", set_)]
+
+
+def _pct(v: Any) -> float | None:
+    return 100.0 * v if _fin(v) else None
+
+
+def _lowest(st: dict) -> float | None:
+    """The smallest value of a seed_stats (None if a value is missing)."""
+    vals = st["values"]
+    if st["n_missing"] or not vals:
+        return None
+    return float(min(vals))
+
+
+def _i9_impact_checks(case: str, results: list[dict | None]) -> list[dict]:
+    """No load / unload event for an impact; the CoM back in the band <= 1 s after each."""
+    good = [r for r in results if _ok(r)]
+    n = len(results)
+    imps = [imp for r in good for imp in (r["metrics"].get("impacts") or [])]
+    n_mass = sum(int(i.get("mass_events") or 0) for i in imps)
+    rec = seed_stats([i.get("recovery_s") for i in imps])
+    falls = sum(bool(r["metrics"]["fell"]) for r in good)
+    what = "100 kg pushes" if "push100" in case else "V-A pendulum strikes (50 kg)"
+    done = len(good) == n and n > 0
+    return [
+        _check("V-A", f"[issue 9, wrench] {what}: no load or unload event ({len(imps)} strikes "
+               f"over {n} seeds)", "(ours: none)", f"{n_mass} load/unload events; {falls} fell",
+               (n_mass == 0) if done else None, "d"),
+        _check("V-A", f"[issue 9, wrench] {what}: CoM back within 0.6 / 0.5 cm <= "
+               f"{I9_IMPACT_RECOVERY_S:g} s after each strike", "(ours: <= 1 s; paper < 3 s)",
+               f"median {_fmt(rec['median'])} s, worst "
+               f"{_fmt(rec['worst']) if not rec['n_missing'] else 'not back'}",
+               (_fin(rec["worst"]) and rec["worst"] <= I9_IMPACT_RECOVERY_S) if done else None,
+               "d")]
+
+
+def _i9_payload_checks(cases: list[dict], label: str, section: str,
+                       set_: str) -> tuple[dict, list[dict]]:
+    """Mass <= 3 % worst, position <= 3 cm, load and unload <= 0.3 s, mass calibration."""
+    run = [c for c in cases if "identified_kg" in c]
+    n = len(cases)
+    err = seed_stats([c.get("error_pct") for c in run] + [None] * (n - len(run)))
+    err_kg = seed_stats([c.get("error_kg") for c in run])
+    pos = seed_stats([c.get("position_error_cm") for c in run] + [None] * (n - len(run)))
+    lat = seed_stats([c.get("detection_delay_s") for c in run] + [None] * (n - len(run)))
+    ulat = seed_stats([c.get("unload_detection_delay_s") for c in run
+                       if "unload_detection_delay_s" in c])
+    cal = seed_stats([c.get("mass_calibration") for c in run])
+    false = sum(int(c.get("false_events") or 0) for c in run)
+    n_false_runs = sum(1 for c in run if c.get("false_events"))
+    missed = [c["mass_kg"] for c in run if not (_fin(c.get("detection_delay_s")))]
+    i9 = {"error_pct": err, "error_kg": err_kg, "position_error_cm": pos,
+          "load_latency_s": lat, "unload_latency_s": ulat, "mass_calibration": cal,
+          "false_events": false, "runs_with_false_events": n_false_runs,
+          "missed_masses_kg": sorted(set(missed))}
+    done = len(run) == n and n > 0
+    lab = f"[issue 9, wrench] {label}"
+    nomiss = f" ({pos['n_missing']} without an estimate)" if pos["n_missing"] else ""
+    miss = f"; not detected: {', '.join(f'{m:g}' for m in i9['missed_masses_kg'])} kg" \
+        if missed else ""
+    checks = [
+        _check(section, f"{lab}: mass error <= {I9_MASS_PCT:g} % (worst over cases and seeds)",
+               f"(ours: <= {I9_MASS_PCT:g} %)",
+               f"median {_fmt(err['median'], '.1f')} %, worst {_fmt(err['worst'], '.1f')} % "
+               f"(worst {_fmt(err_kg['worst'], '.1f')} kg){miss}",
+               (_fin(err["worst"]) and err["worst"] <= I9_MASS_PCT) if done else None, "d",
+               set_),
+        _check(section, f"{lab}: payload position within {I9_POSITION_CM:g} cm",
+               f"(ours: <= {I9_POSITION_CM:g} cm)",
+               f"median {_fmt(pos['median'])} cm, worst "
+               f"{_fmt(pos['worst']) if not pos['n_missing'] else 'n/a'} cm"
+               f"{nomiss}",
+               (_fin(pos["worst"]) and pos["worst"] <= I9_POSITION_CM) if done else None, "d",
+               set_),
+        _check(section, f"{lab}: load and unload confirmed <= {I9_LATENCY_S:g} s after the truth",
+               f"(ours: <= {I9_LATENCY_S:g} s)",
+               f"load median {_fmt(lat['median'])} s, worst "
+               f"{_fmt(lat['worst']) if not lat['n_missing'] else 'missed'}; unload median "
+               f"{_fmt(ulat['median'])} s, worst "
+               f"{_fmt(ulat['worst']) if not ulat['n_missing'] else 'missed'}",
+               (_fin(lat["worst"]) and lat["worst"] <= I9_LATENCY_S
+                and (ulat["n"] == 0 or (_fin(ulat["worst"]) and ulat["worst"] <= I9_LATENCY_S)))
+               if done else None, "d", set_),
+        _check(section, f"{lab}: mass calibrated, |error| < 2 sigma_m in >= "
+               f"{100 * I9_CALIBRATION:.0f} % of the samples from 1 s after the last change",
+               f"(ours: >= {100 * I9_CALIBRATION:.0f} %)",
+               f"median {_fmt(_pct(cal['median']), '.0f')} %, lowest "
+               f"{_fmt(_pct(_lowest(cal)), '.0f')} %",
+               (_fin(_lowest(cal)) and _lowest(cal) >= I9_CALIBRATION) if done else None, "d",
+               set_),
+        _check(section, f"{lab}: no false events", "(ours: none)",
+               f"{false} false events in {n_false_runs} of {len(run)} runs",
+               (false == 0) if done else None, "d", set_)]
+    return i9, checks
+
+
+def _decision(ho: dict) -> dict:
+    """The held-out figures the default of ``controller.com.method`` is decided on, per method:
+    falls, CoM error and convergence (median and worst), mass error on the 0-150 kg payloads."""
+    out = {}
+    for method, pyl in (("paper", None), ("tuned", "impulse150"), ("wrench", "wrench150")):
+        d = ho["com"].get(method)
+        if not d:
+            continue
+        n = sum(len(c["runs"]) for c in d["cases"])
+        row = {"com_runs": n, "fell": d["fell"], "error_x_cm": d["error_x_cm"],
+               "error_y_cm": d["error_y_cm"], "convergence_s": d["convergence_s"]}
+        p = ho["payload"].get(pyl) if pyl else None
+        if p:
+            row["mass_error_pct"] = p["counts"]["error_pct"]
+            row["payload_runs"] = p["counts"]["cases"]
+            row["payload_fell"] = p["counts"]["fell"]
+        out[method] = row
     return out
 
 

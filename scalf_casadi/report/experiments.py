@@ -78,11 +78,23 @@ SEEDS = (0, 1, 2, 3, 4)
 ASSUMED_RTF = {"ideal": 6.25, "realistic": 5.0, "prototype": 5.0}
 """Real-time factor per worker assumed for the cost estimate (ideal: measured 2026-12-14)."""
 
-NO_ADAPTATION = ("controller.adapt_com=false", "controller.identify_payload=false")
+PAPER_METHOD = ('controller.com.method="paper"',)
+"""The paper's estimator family (eq. 17-24), named explicitly so a run keeps it whatever the
+default of ``controller.com.method`` is."""
+TUNED = PAPER_METHOD
+"""Our tuned variant of the paper's estimator (the defaults of ``controller.com.*``)."""
+WRENCH = ('controller.com.method="wrench"',)
+"""The wrench estimator (issue 9; estimation/wrench.py)."""
+NO_ADAPTATION = (*PAPER_METHOD, "controller.adapt_com=false",
+                 "controller.identify_payload=false")
 """Overrides of the baseline without the paper's method."""
-PAPER_COM = ("controller.com.stance_window=[0.0, 1.0]", "controller.com.steady_time=0.0")
+PAPER_COM = (*PAPER_METHOD, "controller.com.stance_window=[0.0, 1.0]",
+             "controller.com.steady_time=0.0")
 """The paper's c_x estimator: eq. 19 on every sample of the stance, no wait after a command
 change (our defaults, 0.3-0.7 and 1 s, were tuned on V-A)."""
+METHOD_OVERRIDES = {"paper": PAPER_COM, "tuned": TUNED, "none": NO_ADAPTATION,
+                    "wrench": WRENCH}
+"""Overrides of each method of the reproduction."""
 PAPER_EQ24 = (*PAPER_COM, 'controller.payload_id.method="com-shift"',
               'controller.payload_id.start="settled"')
 """The paper's payload identification: eq. 24 on the paper's CoM estimate, sampled once the
@@ -119,7 +131,9 @@ class Experiment:
         base: the case's id (without column and seed).
         column: one of :data:`COLUMNS`.
         seed: the scenario ``seed``.
-        method: ``"paper"``, ``"tuned"`` or ``"none"`` (see the module doc).
+        method: ``"paper"``, ``"tuned"``, ``"none"`` or ``"wrench"`` (see the module doc).
+        n_seeds: run only the first ``n_seeds`` of the plan's seeds where the run is noisy
+            (None: all; a budget cut, stated in the report).
     """
 
     id: str
@@ -135,6 +149,7 @@ class Experiment:
     column: str = "ideal"
     seed: int = 0
     method: str = "tuned"
+    n_seeds: int | None = None
 
     def __post_init__(self) -> None:
         if not self.base:
@@ -182,7 +197,9 @@ VA_PAPER = Experiment("va-paper", "V-A", "trot in place, CoM [0.15, -0.08] m, th
                       "estimator (Fig. 5, 6)", "com-offset", PAPER_COM, VA_DURATION_S,
                       VA_HORIZON_S, method="paper")
 VA_TUNED = Experiment("va-tuned", "V-A", "as va-paper, our estimator (stance window 0.3-0.7, "
-                      "steady_time 1 s)", "com-offset", (), VA_DURATION_S, VA_HORIZON_S)
+                      "steady_time 1 s)", "com-offset", TUNED, VA_DURATION_S, VA_HORIZON_S)
+VA_WRENCH = Experiment("va-wrench", "V-A", "as va-paper, the wrench estimator (issue 9)",
+                       "com-offset", WRENCH, VA_DURATION_S, VA_HORIZON_S, method="wrench")
 VA_NO_ADAPT = Experiment("va-no-adapt", "V-A", "as va-paper, without adaptation (Fig. 6)",
                          "com-offset", NO_ADAPTATION, VA_DURATION_S, VA_HORIZON_S,
                          method="none")
@@ -190,7 +207,16 @@ VA_PENDULUM_PAPER = Experiment("va-pendulum-paper", "V-A", "as va-paper, 50 kg p
                                "impacts (left at 8 s, front at 14 s)", "pendulum", PAPER_COM,
                                VA_DURATION_S, VA_HORIZON_S, method="paper")
 VA_PENDULUM_TUNED = Experiment("va-pendulum-tuned", "V-A", "as va-pendulum-paper, our "
-                               "estimator", "pendulum", (), VA_DURATION_S, VA_HORIZON_S)
+                               "estimator", "pendulum", TUNED, VA_DURATION_S, VA_HORIZON_S)
+VA_PENDULUM_WRENCH = Experiment("va-pendulum-wrench", "V-A", "as va-pendulum-paper, the wrench "
+                                "estimator", "pendulum", WRENCH, VA_DURATION_S, VA_HORIZON_S,
+                                method="wrench")
+PUSH_MASS_KG = 100.0
+"""Bob mass of the 100 kg pushes (issue 9: no load event, the CoM back in the band <= 1 s)."""
+VA_PUSH = tuple(Experiment(
+    f"va-push100-{m}", "V-A", f"as va-pendulum-{m}, a {PUSH_MASS_KG:g} kg bob", "pendulum",
+    (*METHOD_OVERRIDES[m], f"pendulum.mass={PUSH_MASS_KG!r}"), VA_DURATION_S, VA_HORIZON_S,
+    method=m) for m in ("wrench",))
 VA_ADAPT = VA_TUNED  # the figures show the tuned runs
 VA_PENDULUM = VA_PENDULUM_TUNED
 
@@ -205,7 +231,7 @@ VB_HORIZON_S = 10.0
 
 
 def _vb(method: str) -> tuple[Experiment, ...]:
-    ov = PAPER_COM if method == "paper" else ()
+    ov = METHOD_OVERRIDES[method]
     return tuple(Experiment(f"vb-{method}-com{i}", "V-B", f"Fig. 7 case {i}: CoM [{x:.2f}, "
                             f"{y:.2f}] m, {VB_DURATION_S:g} s, {method} estimator",
                             "com-offset", (_com(x, y), *ov), VB_DURATION_S, VB_HORIZON_S,
@@ -215,6 +241,9 @@ def _vb(method: str) -> tuple[Experiment, ...]:
 
 VB_PAPER = _vb("paper")
 VB_TUNED = _vb("tuned")
+VB_WRENCH = tuple(dataclasses.replace(e, duration=20.0, description=e.description.replace(
+    f"{VB_DURATION_S:g} s", "20 s")) for e in _vb("wrench"))
+"""V-B with the wrench estimator: 20 s, statistics over [10, 20] s (budget)."""
 VB = VB_PAPER
 
 # --------------------------------------------------------------------------------------------
@@ -240,6 +269,14 @@ VC_POSITION = tuple(Experiment(
     f"{1000 * s:g} mm, the paper's estimator", "com-offset",
     (f"noise.position_std={s!r}", *PAPER_COM), VC_DURATION_S, VC_HORIZON_S,
     tags=("position", "noise"), method="paper") for s in VC_POSITION_STD_M)
+VC_WRENCH_SEEDS = 2
+"""V-C with the wrench estimator runs the first 2 seeds and 20 s (budget; its estimate
+converges in ~2 s, so the horizon [10, 20] s is as settled as the paper's [10, 30] s)."""
+VC_WRENCH = tuple(dataclasses.replace(
+    e, id=e.id.replace("vc-", "vc-wrench-", 1), base="",
+    description=e.description.replace("the paper's estimator", "the wrench estimator"),
+    overrides=(*[o for o in e.overrides if o not in PAPER_COM], *WRENCH), duration=20.0,
+    method="wrench", n_seeds=VC_WRENCH_SEEDS) for e in (*VC_FORCE, *VC_POSITION))
 
 # --------------------------------------------------------------------------------------------
 # V-D
@@ -254,7 +291,7 @@ VD_SPEEDS = {"vx02": (0.2, 0.0), "vx05": (0.5, 0.0), "vy02": (0.0, 0.2)}
 
 def _vd(speed: str, method: str) -> Experiment:
     vx, vy = VD_SPEEDS[speed]
-    ov = {"paper": PAPER_COM, "tuned": (), "none": NO_ADAPTATION}[method]
+    ov = METHOD_OVERRIDES[method]
     return Experiment(
         f"vd-{method}-{speed}", "V-D", f"moving 50 kg load, trot [{vx:g}, {vy:g}] m/s, "
         f"{method if method != 'none' else 'no adaptation'}", "moving-load",
@@ -265,8 +302,9 @@ def _vd(speed: str, method: str) -> Experiment:
 VD_ADAPT = _vd("vx02", "tuned")
 VD_NO_ADAPT = _vd("vx02", "none")
 VD_PAPER = _vd("vx02", "paper")
+VD_WRENCH = tuple(_vd(s, "wrench") for s in VD_SPEEDS)
 VD = (VD_PAPER, VD_ADAPT, VD_NO_ADAPT, _vd("vx05", "paper"), _vd("vx05", "tuned"),
-      _vd("vy02", "paper"), _vd("vy02", "tuned"))
+      _vd("vy02", "paper"), _vd("vy02", "tuned"), *VD_WRENCH)
 
 # --------------------------------------------------------------------------------------------
 # V-E
@@ -304,6 +342,31 @@ VE = _ve(eq24=False)
 """Table 3 with the default identification method (``impulse``) and our estimator."""
 VE_PAPER = _ve(eq24=True)
 """Table 3 with the paper's method (:data:`PAPER_EQ24`)."""
+for _e in VE:  # the default identification runs on the paper's estimator family
+    object.__setattr__(_e, "overrides", (*TUNED, *_e.overrides))
+
+WRENCH_LOAD_S = 3.0
+WRENCH_UNLOAD_S = 6.5
+WRENCH_PAYLOAD_DURATION_S = 9.0
+"""Timeline of the wrench estimator's payload runs: loaded at 3 s (its CoM is in the paper's band
+~1.5 s after the trot start), unloaded at 6.5 s, 9 s in all (budget: the paper's method needs
+10 s before loading and 24-36 s in all)."""
+
+
+def ve_wrench_id(i_com: int, mass: float) -> str:
+    """Case id of the Table 3 cell with the wrench estimator."""
+    return f"vew-c{i_com}-m{mass:g}"
+
+
+VE_WRENCH = tuple(Experiment(
+    ve_wrench_id(i, m), "V-E", f"Table 3: CoM [{x:.2f}, {y:.2f}] m, {m:g} kg at the cabin loaded "
+    f"at {WRENCH_LOAD_S:g} s, unloaded at {WRENCH_UNLOAD_S:g} s, the wrench estimator (position "
+    "not told)", "payload",
+    (_com(x, y), f"payload.mass={m!r}", f"payload.load_time={WRENCH_LOAD_S!r}",
+     f"payload.unload_time={WRENCH_UNLOAD_S!r}", *WRENCH), WRENCH_PAYLOAD_DURATION_S,
+    tags=("wrench",), method="wrench")
+    for i, (x, y) in enumerate(VE_COMS, start=1) for m in VE_MASSES_KG)
+"""Table 3 with the wrench estimator (issue 9)."""
 
 # --------------------------------------------------------------------------------------------
 # Held-out set
@@ -315,6 +378,9 @@ HELDOUT_COM_BOUNDS_M = (0.18, 0.10)
 """|c_x| <= 0.18 m, |c_y| <= 0.10 m."""
 HELDOUT_N_PAYLOAD = 10
 HELDOUT_MASS_KG = (20.0, 120.0)
+HELDOUT_WIDE_MASS_KG = (0.0, 150.0)
+"""Issue 9's held-out payloads, 0-150 kg (a second draw, seed HELDOUT_SEED + 2; issue 8's
+20-120 kg set stays as it is)."""
 HELDOUT_DECK_M = (0.60, 0.25)
 """Payload positions are drawn over the deck, |x| <= 0.60, |y| <= 0.25 m (inside the trunk
 footprint 0.68 x 0.285 m, away from its edges)."""
@@ -343,30 +409,38 @@ def heldout_coms(seed: int = HELDOUT_SEED, n: int = HELDOUT_N_COM) -> tuple[tupl
     return tuple(out)
 
 
-def heldout_payloads(seed: int = HELDOUT_SEED + 1, n: int = HELDOUT_N_PAYLOAD) -> tuple[dict, ...]:
-    """``n`` payload cases {mass (kg), position [x, y] (m), com [x, y] (m)} drawn uniformly."""
+def heldout_payloads(seed: int = HELDOUT_SEED + 1, n: int = HELDOUT_N_PAYLOAD,
+                     mass_kg: tuple[float, float] = HELDOUT_MASS_KG) -> tuple[dict, ...]:
+    """``n`` payload cases {mass (kg), position [x, y] (m), com [x, y] (m)} drawn uniformly
+    (mass in ``mass_kg``)."""
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
-        m = round(float(rng.uniform(*HELDOUT_MASS_KG)), 1)
+        m = round(float(rng.uniform(*mass_kg)), 1)
         p = tuple(round(float(v), 3) for v in rng.uniform(-1, 1, 2) * HELDOUT_DECK_M)
         c = tuple(round(float(v), 3) for v in rng.uniform(-1, 1, 2) * HELDOUT_PAYLOAD_COM_M)
         out.append({"mass": m, "position": p, "com": c})
     return tuple(out)
 
 
+HO_WRENCH_COM_DURATION_S = 10.0
+"""The wrench estimator's held-out CoM runs last 10 s (budget; it converges in ~2 s)."""
+
+
 def _ho_com(k: int, c: tuple[float, float], method: str) -> Experiment:
+    wrench = method == "wrench"
     return Experiment(f"ho-com{k}-{method}", "held-out", f"held-out CoM {k}: [{c[0]:.3f}, "
                       f"{c[1]:.3f}] m, {method} estimator", "com-offset",
-                      (_com(*c), *(PAPER_COM if method == "paper" else ())), VA_DURATION_S,
-                      VA_HORIZON_S, tags=("heldout",), method=method)
+                      (_com(*c), *METHOD_OVERRIDES[method]),
+                      HO_WRENCH_COM_DURATION_S if wrench else VA_DURATION_S,
+                      5.0 if wrench else VA_HORIZON_S, tags=("heldout",), method=method)
 
 
 def _ho_pyl(k: int, case: dict, eq24: bool) -> Experiment:
     p, c, m = case["position"], case["com"], case["mass"]
     # The paper assumes a known cabin: with eq. 24 the controller is told the drawn position.
     told = ((f"controller.payload_id.cabin_position=[{p[0]!r}, {p[1]!r}]", *PAPER_EQ24)
-            if eq24 else ())
+            if eq24 else TUNED)
     return Experiment(
         f"ho-pyl{k}-{'eq24' if eq24 else 'impulse'}", "held-out",
         f"held-out payload {k}: {m:g} kg at [{p[0]:.2f}, {p[1]:.2f}] m, CoM [{c[0]:.3f}, "
@@ -376,24 +450,81 @@ def _ho_pyl(k: int, case: dict, eq24: bool) -> Experiment:
         tags=("heldout", *(("eq24",) if eq24 else ())), method="paper" if eq24 else "tuned")
 
 
+def _ho_wrench_pyl(k: int, case: dict, wide: bool) -> Experiment:
+    p, c, m = case["position"], case["com"], case["mass"]
+    return Experiment(
+        f"ho{'150' if wide else ''}-pyl{k}-wrench", "held-out",
+        f"held-out payload {k} ({'0-150' if wide else '20-120'} kg set): {m:g} kg at "
+        f"[{p[0]:.2f}, {p[1]:.2f}] m (not told), CoM [{c[0]:.3f}, {c[1]:.3f}] m, loaded at "
+        f"{WRENCH_LOAD_S:g} s, unloaded at {WRENCH_UNLOAD_S:g} s, wrench", "payload",
+        (_com(*c), f"payload.mass={m!r}", f"payload.position=[{p[0]!r}, {p[1]!r}]",
+         f"payload.load_time={WRENCH_LOAD_S!r}", f"payload.unload_time={WRENCH_UNLOAD_S!r}",
+         *WRENCH), WRENCH_PAYLOAD_DURATION_S,
+        tags=("heldout", "wrench", *(("wide",) if wide else ())), method="wrench")
+
+
+HO150_IMPULSE_LOAD_S = 8.0
+HO150_IMPULSE_DURATION_S = 16.0
+"""The impulse identification (paper's estimator family) on the 0-150 kg set: loaded at 8 s,
+16 s in all (budget; the 20-120 kg set loads at 10 s and runs 24 s)."""
+
+
+def _ho150_impulse(k: int, case: dict) -> Experiment:
+    p, c, m = case["position"], case["com"], case["mass"]
+    return Experiment(
+        f"ho150-pyl{k}-impulse", "held-out", f"held-out payload {k} (0-150 kg set): {m:g} kg at "
+        f"[{p[0]:.2f}, {p[1]:.2f}] m, CoM [{c[0]:.3f}, {c[1]:.3f}] m, impulse (ours)", "payload",
+        (_com(*c), f"payload.mass={m!r}", f"payload.position=[{p[0]!r}, {p[1]!r}]",
+         f"payload.load_time={HO150_IMPULSE_LOAD_S!r}", *TUNED), HO150_IMPULSE_DURATION_S,
+        tags=("heldout", "wide"), method="tuned")
+
+
 HO_COMS = heldout_coms()
 HO_PAYLOADS = heldout_payloads()
-HO_COM = tuple(_ho_com(k, c, m) for m in ("paper", "tuned")
+HO_PAYLOADS_WIDE = heldout_payloads(HELDOUT_SEED + 2, mass_kg=HELDOUT_WIDE_MASS_KG)
+"""Issue 9's 0-150 kg held-out payloads (positions and CoMs drawn as for issue 8's set)."""
+HO_COM = tuple(_ho_com(k, c, m) for m in ("paper", "tuned", "wrench")
                for k, c in enumerate(HO_COMS, start=1))
-HO_PAYLOAD = tuple(_ho_pyl(k, case, eq24) for eq24 in (True, False)
-                   for k, case in enumerate(HO_PAYLOADS, start=1))
+HO_PAYLOAD = (*(_ho_pyl(k, case, eq24) for eq24 in (True, False)
+                for k, case in enumerate(HO_PAYLOADS, start=1)),
+              *(_ho_wrench_pyl(k, case, False) for k, case in enumerate(HO_PAYLOADS, start=1)),
+              *(_ho_wrench_pyl(k, case, True) for k, case in
+                enumerate(HO_PAYLOADS_WIDE, start=1)),
+              *(_ho150_impulse(k, case) for k, case in enumerate(HO_PAYLOADS_WIDE, start=1)))
 
 # --------------------------------------------------------------------------------------------
 
-CASES: tuple[Experiment, ...] = (VA_PAPER, VA_TUNED, VA_NO_ADAPT, VA_PENDULUM_PAPER,
-                                 VA_PENDULUM_TUNED, *VB_PAPER, *VB_TUNED, *VC_FORCE,
-                                 *VC_POSITION, *VD, *VE, *VE_PAPER, *HO_COM, *HO_PAYLOAD)
+CASES: tuple[Experiment, ...] = (VA_PAPER, VA_TUNED, VA_WRENCH, VA_NO_ADAPT,
+                                 VA_PENDULUM_PAPER, VA_PENDULUM_TUNED, VA_PENDULUM_WRENCH,
+                                 *VA_PUSH, *VB_PAPER, *VB_TUNED, *VB_WRENCH, *VC_FORCE,
+                                 *VC_POSITION, *VC_WRENCH, *VD, *VE, *VE_PAPER, *VE_WRENCH,
+                                 *HO_COM, *HO_PAYLOAD)
 """Every case of the reproduction, in report order."""
 _CASE = {e.id: e for e in CASES}
 
 SUBSET = ("va-paper", "va-tuned", "va-no-adapt", "vd-tuned-vx02", ve_id(2, 60.0),
           ve_id(4, 100.0), ve_id(2, 60.0, True), ve_id(4, 100.0, True))
-"""Cases run in the ``realistic`` and ``prototype`` columns (budget)."""
+"""Cases run in the ``prototype`` column (budget), and in ``realistic`` with
+:data:`REALISTIC_EXTRA`."""
+REALISTIC_EXTRA = ("va-wrench", "va-pendulum-tuned", "va-pendulum-wrench", "va-push100-wrench",
+                   "vd-wrench-vx02",
+                   *(e.base for e in VE_WRENCH),
+                   *(e.base for e in HO_COM if e.method in ("tuned", "wrench")),
+                   *(e.base for e in HO_PAYLOAD if "wide" in e.tags))
+"""Further cases of the ``realistic`` column: the wrench estimator beside the paper's family in
+V-A, V-D and V-E, the pendulum and 100 kg pushes, and issue 9's judgement on the held-out cases
+(CoMs with our tuned paper estimator and the wrench one; the 0-150 kg payloads with both). The
+held-out CoMs of the tuned paper estimator run 15 s there (budget)."""
+REALISTIC_DURATION_S = {f"ho-com{k}-tuned": 12.0 for k in range(1, HELDOUT_N_COM + 1)}
+"""Durations cut in the ``realistic`` column (budget), s: the held-out CoMs of the tuned paper
+estimator run 12 s (error over [10, 12] s; its convergence takes 5-6 s)."""
+REALISTIC_SEEDS = {**{e.base: 3 for e in VE_WRENCH},
+                   **{f"ho150-pyl{k}-impulse": 3 for k in range(1, HELDOUT_N_PAYLOAD + 1)}}
+"""Cases of the ``realistic`` column run on the first 3 seeds only (budget): Table 3 with the
+wrench estimator (20 cells; the held-out payloads run 5) and the impulse identification on the
+0-150 kg held-out set."""
+PROTOTYPE_SEEDS = 2
+"""The ``prototype`` column runs the first 2 seeds (budget; it runs the paper's family only)."""
 
 
 def _runs(case: Experiment, column: str, seeds: tuple[int, ...]) -> list[Experiment]:
@@ -413,9 +544,19 @@ def plan(columns: tuple[str, ...] | list[str] = COLUMNS, seeds: tuple[int, ...] 
             cases = [q for q in QUICK if col == "ideal" or q.base in QUICK_OTHER_COLUMNS]
             runs += [c.in_column(col, seeds[0]) for c in cases]
             continue
-        cases = CASES if col == "ideal" else tuple(_CASE[b] for b in SUBSET)
+        if col == "ideal":
+            cases = CASES
+        elif col == "realistic":
+            cases = tuple(_CASE[b] for b in (*SUBSET, *REALISTIC_EXTRA))
+            cases = tuple(dataclasses.replace(c, duration=REALISTIC_DURATION_S[c.base])
+                          if c.base in REALISTIC_DURATION_S else c for c in cases)
+            cases = tuple(dataclasses.replace(c, n_seeds=REALISTIC_SEEDS[c.base])
+                          if c.base in REALISTIC_SEEDS else c for c in cases)
+        else:
+            cases = tuple(dataclasses.replace(c, n_seeds=PROTOTYPE_SEEDS)
+                          for c in (_CASE[b] for b in SUBSET))
         for c in cases:
-            runs += _runs(c, col, seeds)
+            runs += _runs(c, col, seeds[:c.n_seeds] if c.n_seeds else seeds)
     return tuple(runs)
 
 
@@ -428,11 +569,11 @@ def _short(case: Experiment, duration: float, horizon: float | None = None,
 
 
 QUICK = (_short(VA_PAPER, 10.0, 6.0), _short(VA_TUNED, 10.0, 6.0),
-         _short(VA_NO_ADAPT, 10.0, 6.0), _short(VB_PAPER[0], 12.0, 6.0),
+         _short(VA_WRENCH, 10.0, 6.0), _short(VA_NO_ADAPT, 10.0, 6.0), _short(VB_PAPER[0], 12.0, 6.0),
          _short(VC_FORCE[-1], 12.0, 6.0), _short(VD_ADAPT, 10.0),
          _short(VE[-1], 16.0, extra=("payload.load_time=5.0", "payload.unload_time=11.0")))
 """``scalf reproduce --quick``: a few short cases (CI), one seed."""
-QUICK_OTHER_COLUMNS = ("va-tuned",)
+QUICK_OTHER_COLUMNS = ("va-tuned", "va-wrench")
 """Quick cases also run in the other columns."""
 
 EXPERIMENTS: tuple[Experiment, ...] = plan(("ideal",))

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from scalf_casadi.report import paper
-from scalf_casadi.report.analysis import KINDS, analyze, headline_text
+from scalf_casadi.report.analysis import KINDS, METHODS, analyze, headline_text
 from scalf_casadi.report.experiments import (
     COLUMN_TITLES,
     COLUMNS,
@@ -24,6 +24,7 @@ from scalf_casadi.report.experiments import (
     Experiment,
 )
 from scalf_casadi.report.figures import write_figures
+from scalf_casadi.report.stats import seed_stats
 
 SECTION_TITLES = {
     "V-A": "V-A. CoM estimation with a predefined reference (Fig. 5, 6)",
@@ -118,8 +119,8 @@ def _headline(summary: dict) -> list[str]:
 def _reading_guide() -> list[str]:
     L = ["## How to read this report", "",
          "- **Kinds.** (a) compares a number of the paper with the paper's method: eq. 19 on "
-         f"every sample of the stance and no wait after a command change (`{PAPER_COM[0]}`, "
-         f"`{PAPER_COM[1]}`), and for Table 3 the paper's eq. 24 (`com-shift`) sampled once the "
+         f"every sample of the stance and no wait after a command change (`{PAPER_COM[1]}`, "
+         f"`{PAPER_COM[2]}`), and for Table 3 the paper's eq. 24 (`com-shift`) sampled once the "
          "CoM estimate has settled (`payload_id.start = \"settled\"`); (b) compares the same "
          "number with our method (the stance window 0.3-0.7 and the 1 s wait tuned on V-A, "
          "the `impulse` identification); (c) is direction only (better with adaptation than "
@@ -409,6 +410,10 @@ def _ve(s: dict, figs: dict) -> list[str]:
     if "default" in s:
         L += ["### Our method (`impulse`, the tuned estimator)", ""]
         L += _payload_tables(s["default"])
+    if "wrench" in s:
+        L += ["### The wrench estimator (issue 9; loaded at 3 s, unloaded at 6.5 s, 9 s; the "
+              "position is not told)", ""]
+        L += _payload_tables(s["wrench"])
     L += _image(figs.get("table3"), "Table 3: identified vs true payload mass")
     return L
 
@@ -447,13 +452,127 @@ def _heldout(s: dict, figs: dict) -> list[str]:
                  _f(c.get("error_pct"), ".1f"), _f(c.get("detection_delay_s")),
                  "yes" if c.get("fell") else "no"] for c in d["cases"]]
         k = d["counts"]
-        L += [f"**Payloads, {'eq. 24 (cabin told)' if key == 'eq24' else 'impulse'}**: mass "
+        L += [f"**Payloads, {d.get('label', key)}**: mass "
               f"error median {_f(k['error_pct']['median'], '.1f')} %, worst "
               f"{_f(k['error_pct']['worst'], '.1f')} %; {k['within_12_pct']} of {k['cases']} "
               f"within 12 %.", ""]
         L += _table(["case", "mass [kg]", "position [cm]", "trunk CoM [cm]", "identified [kg]",
                      "error [%]", "detection delay [s]", "fell"], rows) + [""]
     return L
+
+
+def _side_by_side(summary: dict) -> list[str]:
+    """Issue 9: the paper's estimator family and the wrench estimator per Sec. V experiment, in
+    the ideal and realistic columns (median (worst) over seeds where there are several)."""
+    L = ["## The paper's estimator and the wrench estimator side by side", "",
+         "`paper`: eq. 17-24 as the paper states them (kind a); `tuned`: the same estimator "
+         "with our tuned stance window and wait, `impulse` identification (kind b); `wrench`: "
+         "the Newton-Euler wrench estimator of issue 9 (kinds b and d). Cells: median (worst) "
+         "over the seeds and cases; `-` not run in that column.", ""]
+    for col in ("ideal", "realistic"):
+        c = summary["columns"].get(col)
+        if not c:
+            continue
+        sec = c["sections"]
+        rows = []
+        va = sec["V-A"].get("methods", {})
+        for key, label, spec in (("convergence_s", "V-A convergence, 0.6 / 0.5 cm band [s]",
+                                  ".2f"), ("error_x_cm", "V-A error x [cm]", ".2f"),
+                                 ("error_y_cm", "V-A error y [cm]", ".2f")):
+            rows.append([label, *(_mw(va.get(m, {}).get(key), spec) for m in METHODS)])
+        rec = {}
+        for m, d in va.items():
+            vals = [imp["recovery_band_s"] for p in (d.get("pendulum") or []) if p
+                    for imp in p["impacts"]]
+            rec[m] = seed_stats(vals) if vals else None
+        rows.append(["V-A pendulum: back in the band after a strike [s]",
+                     *(_mw(rec.get(m)) for m in METHODS)])
+        vb = sec["V-B"].get("methods", {})
+        rows.append(["V-B median error x / y, worst of 4 cases [% of ref]",
+                     *(_vb_worst(vb.get(m)) for m in METHODS)])
+        vc = [r for r in sec["V-C"].get("rows", []) if r["kind"] == "force"]
+        rows.append(["V-C eq. 25 error x at sigma 400 N [cm]",
+                     *(_vc_at(vc, m, 400.0) for m in METHODS)])
+        rows.append(["V-D largest waypoint error x / y, 0.2 m/s [%]",
+                     *(_vd_worst(sec["V-D"], m) for m in METHODS)])
+        ve = sec["V-E"]
+        rows.append(["V-E Table 3 mass error [%]",
+                     _mw((ve.get("eq24") or {}).get("counts", {}).get("error_pct"), ".1f"),
+                     _mw((ve.get("default") or {}).get("counts", {}).get("error_pct"), ".1f"),
+                     _mw((ve.get("wrench") or {}).get("counts", {}).get("error_pct"), ".1f")])
+        ho = sec["held-out"]
+        for key, label in (("error_x_cm", "held-out CoMs error x [cm]"),
+                           ("error_y_cm", "held-out CoMs error y [cm]"),
+                           ("convergence_s", "held-out CoMs convergence [s]")):
+            rows.append([label, *(_mw(ho["com"].get(m, {}).get(key)) for m in METHODS)])
+        rows.append(["held-out CoMs: runs fallen",
+                     *(f"{ho['com'][m]['fell']} of {sum(len(x['runs']) for x in ho['com'][m]['cases'])}"
+                       if m in ho["com"] else "-" for m in METHODS)])
+        pl = ho["payload"]
+        rows.append(["held-out payloads 20-120 kg, mass error [%]",
+                     _mw((pl.get("eq24") or {}).get("counts", {}).get("error_pct"), ".1f"),
+                     _mw((pl.get("impulse") or {}).get("counts", {}).get("error_pct"), ".1f"),
+                     _mw((pl.get("wrench") or {}).get("counts", {}).get("error_pct"), ".1f")])
+        rows.append(["held-out payloads 0-150 kg, mass error [%]", "-",
+                     _mw((pl.get("impulse150") or {}).get("counts", {}).get("error_pct"), ".1f"),
+                     _mw((pl.get("wrench150") or {}).get("counts", {}).get("error_pct"), ".1f")])
+        L += [f"**{COLUMN_TITLES[col]}**", ""]
+        L += _table(["experiment", "paper", "tuned", "wrench"], rows) + [""]
+    real = summary["columns"].get("realistic") or summary["columns"].get("ideal")
+    dec = (real or {}).get("sections", {}).get("held-out", {}).get("decision") if real else None
+    if dec:
+        rows = []
+        for m, d in dec.items():
+            rows.append([m, f"{d['fell']} of {d['com_runs']}", _mw(d["error_x_cm"]),
+                         _mw(d["error_y_cm"]), _mw(d["convergence_s"]),
+                         _mw(d.get("mass_error_pct"), ".1f")])
+        col = "realistic" if summary["columns"].get("realistic") else "ideal"
+        L += [f"**The default of `controller.com.method`**, decided on the held-out cases "
+              f"({COLUMN_TITLES[col]} column; CoMs over the seeds, the 0-150 kg payloads; "
+              "paper's method has no 0-150 kg payload run):", ""]
+        L += _table(["method", "CoM runs fallen", "error x [cm]", "error y [cm]",
+                     "convergence [s]", "mass error [%]"], rows) + [""]
+    return L
+
+
+def _mw(st: dict | None, spec: str = ".2f") -> str:
+    """'median (worst)' of a seed_stats dict."""
+    if not st or not st.get("n"):
+        return "-"
+    w = _f(st["worst"], spec) if st["worst"] is not None else "n/a"
+    return f"{_f(st['median'], spec)} ({w})"
+
+
+def _vb_worst(cases: list | None) -> str:
+    if not cases:
+        return "-"
+    px = [c.get("median_error_x_pct") for c in cases]
+    py = [c.get("median_error_y_pct") for c in cases]
+    fx = [v for v in px if v is not None]
+    fy = [v for v in py if v is not None]
+    return f"{_f(max(fx) if fx else None, '.1f')} / {_f(max(fy) if fy else None, '.1f')}"
+
+
+def _vc_at(rows: list, method: str, sigma: float) -> str:
+    for r in rows:
+        if r.get("method") == method and r["force_std_n"] == sigma:
+            return _mw(r["convergence_error_x_cm"])
+    return "-"
+
+
+def _vd_worst(vd: dict, method: str) -> str:
+    d = vd.get("speeds", {}).get("vx02", {}).get(method)
+    if not d:
+        return "-"
+    xs, ys = [], []
+    for wps in d["waypoints"]:
+        if wps is None:
+            return "run failed"
+        xs += [w["error_pct"][0] for w in wps if w.get("estimate_cm") is not None
+               and w["error_pct"][0] is not None]
+        ys += [w["error_pct"][1] for w in wps if w.get("estimate_cm") is not None
+               and w["error_pct"][1] is not None]
+    return f"{_f(max(xs) if xs else None, '.1f')} / {_f(max(ys) if ys else None, '.1f')}"
 
 
 def _runs_table(summary: dict, exps: tuple[Experiment, ...]) -> list[str]:
@@ -508,6 +627,7 @@ def render_markdown(summary: dict, exps: tuple[Experiment, ...], figs: dict,
         L += [f"- `{f['id']}`: {f['error']}" for f in summary["failed"]]
         L += [f"- `{k}` fell" for k in summary["fell"]]
         L += [""]
+    L += _side_by_side(summary)
     for col in COLUMNS:
         if col in summary["columns"]:
             L += [f"## Checks, {COLUMN_TITLES[col]} column", ""]

@@ -100,7 +100,12 @@ def compute_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
         ``velocity_mps`` ({mean: [vx, vy], rms_error: [ex, ey]}, heading frame H, m/s),
         ``yaw_rate_radps`` ({mean, command}, rad/s), ``mpc_solve_us``, ``controller_tick_us``
         and ``plant_step_us`` ({median, p99}, us), ``estimation_error``
-        ({velocity_rms_mps: [ex, ey], height_rms_m}). NaN where a window is empty.
+        ({velocity_rms_mps: [ex, ey], height_rms_m}), ``faults``, ``com`` (:func:`com_metrics`,
+        :func:`wrench_com_metrics` and ``calibration`` [x, y] of :func:`calibration_metrics`),
+        ``payload`` (:func:`payload_metrics`, :func:`payload_position_metrics`,
+        :func:`event_latency_metrics` and ``mass_calibration``), ``events`` and
+        ``false_events`` (:func:`event_metrics`), ``impacts`` (:func:`impact_metrics`). NaN
+        where a window is empty.
     """
     meta = log.meta
     t = log["t"]
@@ -133,6 +138,7 @@ def compute_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
     w = window(ESTIMATION_WINDOW_S)
     ev_xy = log["est_v_H"][w][:, :2] - log["truth_v_H"][w][:, :2]
     eh = log["est_height"][w] - log["truth_height"][w]
+    calib = calibration_metrics(log, cfg)
 
     return {
         "scenario": cfg.name,
@@ -157,9 +163,13 @@ def compute_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
         "estimation_error": {"velocity_rms_mps": _floats(_rms(ev_xy, axis=0)),
                              "height_rms_m": _floats(_rms(eh))},
         "faults": fault_metrics(log),
-        "com": {**com_metrics(log), **wrench_com_metrics(log, cfg)},
-        "payload": {**payload_metrics(log), **payload_position_metrics(log, cfg)},
+        "com": {**com_metrics(log), **wrench_com_metrics(log, cfg),
+                "calibration": calib["com_calibration"]},
+        "payload": {**payload_metrics(log), **payload_position_metrics(log, cfg),
+                    **event_latency_metrics(log, cfg),
+                    "mass_calibration": calib["mass_calibration"]},
         **event_metrics(log, cfg),
+        "impacts": impact_metrics(log, cfg),
     }
 
 
@@ -333,3 +343,107 @@ def payload_position_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
         return nan2
     return {**nan2, "position_estimate_m": _floats(p),
             "position_error_m": float(np.linalg.norm(p - np.asarray(cfg.payload.position)))}
+
+
+# --------------------------------------------------------------------------------------------
+# Issue 9: what the wrench estimator must show (detection latency, impacts, calibration)
+
+GRAVITY_MPS2 = 9.81
+K_HALF = 1.8540746773013719
+"""K(1/sqrt 2): a pendulum released from horizontal reaches the bottom after K sqrt(L / g)."""
+CALIBRATION_SIGMAS = 2.0
+"""The calibration counts the samples with |error| < 2 sigma."""
+MASS_SETTLE_S = 1.0
+"""The mass calibration starts this long after the last change of the true payload mass, s."""
+
+
+def event_latency_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
+    """``load_latency_s`` and ``unload_latency_s``: the confirmation time of the first event of
+    that kind matching the scenario's load (unload) within :data:`EVENT_MATCH_S`, minus the true
+    load (unload) start, s (the delay until the controller acts on it); NaN when there is no such
+    disturbance, the method is not ``wrench``, or the event was missed."""
+    out = {"load_latency_s": NAN, "unload_latency_s": NAN}
+    if cfg.controller.com.method != "wrench":
+        return out
+    events = _event_list(log)
+    for kind, t0 in _disturbances(cfg):
+        if kind not in ("load", "unload"):
+            continue
+        lo, hi = EVENT_MATCH_S[kind]
+        hits = [e for e in events if e["kind"] == kind and lo <= e["time_s"] - t0 <= hi]
+        if hits:
+            out[f"{kind}_latency_s"] = float(hits[0]["confirmed_s"] - t0)
+    return out
+
+
+def strike_time(release_s: float, length_m: float) -> float:
+    """Time the bob released from horizontal at ``release_s`` strikes the trunk, s."""
+    return release_s + K_HALF * math.sqrt(length_m / GRAVITY_MPS2)
+
+
+def impact_metrics(log: RunLog, cfg: ScenarioConfig) -> list[dict]:
+    """``impacts``: per pendulum impact {release_s, strike_s, direction, recovery_s,
+    mass_events}: ``recovery_s`` the time from the strike until both CoM axes are back within
+    :data:`COM_BAND_M` (0.6 / 0.5 cm) and stay there up to the next strike (or the end of the
+    run): 0 if they never leave it, NaN if not back; ``mass_events`` the load and unload events
+    (the wrench method's) confirmed from the release to that window's end (should be 0)."""
+    t = log["t"]
+    imps = list(cfg.pendulum.impacts)
+    if not imps or t.size == 0 or "est_com" not in log.data:
+        return []
+    err = np.abs(log["est_com"] - log["truth_com"])
+    outside = np.any(err > np.asarray(COM_BAND_M), axis=1)
+    strikes = [strike_time(i.time, cfg.pendulum.length) for i in imps]
+    events = _event_list(log) if cfg.controller.com.method == "wrench" else []
+    out = []
+    for k, (imp, ts) in enumerate(zip(imps, strikes)):
+        end = strikes[k + 1] if k + 1 < len(strikes) else float(t[-1])
+        w = (t >= ts) & (t <= end)
+        rec = NAN
+        if np.any(w):
+            bad = np.flatnonzero(outside & w)
+            if bad.size == 0:
+                rec = 0.0
+            elif t[bad[-1]] < end and bad[-1] + 1 < t.size:
+                rec = float(t[bad[-1] + 1] - ts)
+        n_mass = sum(1 for e in events if e["kind"] in ("load", "unload")
+                     and imp.time <= e["confirmed_s"] <= end)
+        out.append({"release_s": float(imp.time), "strike_s": float(ts),
+                    "direction": str(imp.direction), "recovery_s": rec, "mass_events": n_mass})
+    return out
+
+
+def calibration_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
+    """Calibration of the wrench estimator's standard deviations (NaN with the paper's method):
+
+    * ``com_calibration`` [x, y]: fraction of the samples after the CoM estimate's final
+      convergence (``com.convergence_time_s`` from the last change of the true CoM, the paper's
+      band) with |c_est - c_true| < 2 sigma, per axis; NaN if it never converged;
+    * ``mass_calibration``: fraction of the samples from :data:`MASS_SETTLE_S` after the last
+      change of the true payload mass with |m_pyl_est - m_pyl_true| < 2 sigma_m (runs with a
+      payload only).
+    """
+    out = {"com_calibration": [NAN, NAN], "mass_calibration": NAN}
+    t = log["t"]
+    if (cfg.controller.com.method != "wrench" or t.size == 0
+            or "wrench_sigma_com" not in log.data):
+        return out
+    est, true = log["est_com"], log["truth_com"]
+    err = np.abs(est - true)
+    moved = np.flatnonzero(np.any(np.abs(np.diff(true, axis=0)) > COM_CHANGE_M, axis=1))
+    t_change = float(t[moved[-1] + 1]) if moved.size else 0.0
+    conv = _settled_since(t, err, COM_BAND_M, t_change)
+    if math.isfinite(conv):
+        w = t >= t_change + conv
+        sig = log["wrench_sigma_com"][w]
+        out["com_calibration"] = _floats(np.mean(err[w] < CALIBRATION_SIGMAS * sig, axis=0))
+    if cfg.payload.mass > 0 and "wrench_sigma_m" in log.data:
+        m_true = log["truth_m_pyl"]
+        changed = np.flatnonzero(np.abs(np.diff(m_true)) > 1e-6)
+        t_m = float(t[changed[-1] + 1]) if changed.size else 0.0
+        w = t >= t_m + MASS_SETTLE_S
+        if np.any(w):
+            e_m = np.abs(log["est_m_pyl"][w] - m_true[w])
+            out["mass_calibration"] = float(np.mean(e_m < CALIBRATION_SIGMAS
+                                                    * log["wrench_sigma_m"][w]))
+    return out

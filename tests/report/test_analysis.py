@@ -53,7 +53,9 @@ def test_seeds_are_aggregated_median_and_worst(summary):
     rows = summary["columns"]["ideal"]["sections"]["V-C"]["rows"]
     for r in rows:
         st = r["convergence_error_x_cm"]
-        assert st["n"] == 5 and st["worst"] >= st["median"]
+        # The wrench rows run the first VC_WRENCH_SEEDS seeds (budget).
+        n = 5 if r["method"] == "paper" else 2
+        assert st["n"] == n and st["worst"] >= st["median"]
     # The realistic column's V-A: 5 seeds per method.
     va = summary["columns"]["realistic"]["sections"]["V-A"]["methods"]["paper"]
     assert va["error_x_cm"]["n"] == 5

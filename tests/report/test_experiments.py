@@ -45,7 +45,12 @@ def test_noisy_runs_have_five_seeds_and_deterministic_ones_one():
     for (base, col), seeds in by_case.items():
         case = next(c for c in X.CASES if c.id == base)
         noisy = "noise" in case.tags or col != "ideal"
-        assert sorted(seeds) == (list(X.SEEDS) if noisy else [0]), (base, col)
+        # Budget cuts, stated in the report: wrench V-C 2 seeds, prototype 2, Table 3 with the
+        # wrench estimator and the 0-150 kg impulse set 3 under realistic.
+        n = (X.PROTOTYPE_SEEDS if col == "prototype" else
+             X.REALISTIC_SEEDS.get(base, case.n_seeds) if col == "realistic" else
+             case.n_seeds) or len(X.SEEDS)
+        assert sorted(seeds) == (list(X.SEEDS[:n]) if noisy else [0]), (base, col)
         assert len(X.SEEDS) >= 5
     # Seeds reach the config.
     assert X.VC_FORCE[0].in_column("ideal", 3).config().seed == 3
@@ -62,6 +67,24 @@ def test_paper_method_is_the_papers_estimator():
     for e in (X.VA_TUNED, *X.VB_TUNED, X.VD_ADAPT, *X.VE):
         c = e.in_column("ideal").config().controller
         assert c.com.stance_window != (0.0, 1.0) and e.method == "tuned", e.id
+    # Both name the paper's estimator family explicitly, whatever the default is.
+    for e in (X.VA_PAPER, X.VA_TUNED, X.VA_NO_ADAPT, *X.VE, *X.VE_PAPER, *X.HO_COM):
+        c = e.in_column("realistic").config().controller
+        assert c.com.method == ("wrench" if e.method == "wrench" else "paper"), e.id
+
+
+def test_wrench_runs_beside_the_paper_in_every_section_of_ideal_and_realistic():
+    runs = X.plan()
+    for col in ("ideal", "realistic"):
+        secs = {e.section for e in runs if e.column == col and e.method == "wrench"}
+        fam = {e.section for e in runs if e.column == col and e.method in ("paper", "tuned")}
+        assert fam <= secs | {"V-B", "V-C"} if col == "realistic" else fam <= secs, col
+    wrench = [e for e in runs if e.method == "wrench"]
+    assert all(e.config().controller.com.method == "wrench" for e in wrench[:5])
+    # Issue 9's payload draw is 0-150 kg; issue 8's stays 20-120 kg.
+    assert all(0.0 <= p["mass"] <= 150.0 for p in X.HO_PAYLOADS_WIDE)
+    assert all(20.0 <= p["mass"] <= 120.0 for p in X.HO_PAYLOADS)
+    assert X.HO_PAYLOADS_WIDE != X.HO_PAYLOADS
 
 
 def test_va_has_the_with_and_without_pair_and_the_pendulum():
@@ -153,6 +176,6 @@ def test_only_selects_runs_or_cases_and_rejects_unknown_ids():
     runs = X.plan()
     assert [e.id for e in X.experiments(["vb-paper-com2.ideal", "va-tuned.ideal"], runs)] == [
         "va-tuned.ideal", "vb-paper-com2.ideal"]
-    assert len(X.experiments(["va-tuned"], runs)) == 1 + 2 * len(X.SEEDS)
+    assert len(X.experiments(["va-tuned"], runs)) == 1 + len(X.SEEDS) + X.PROTOTYPE_SEEDS
     with pytest.raises(KeyError, match="nope"):
         X.experiments(["nope"], runs)
