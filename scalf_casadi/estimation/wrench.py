@@ -54,7 +54,10 @@ Events, told apart from the force innovation e = y_f - h_f m rotated to W (:mod:
   of the hold is still beyond the drift and above half its mean over the first half (a step or
   a ramp holds its level, a transient decays), and the mass and CoM covariances are inflated
   (``load_sigma_mass``, ``load_sigma_com``) so the estimates move to the new values fast; the
-  change applies only from then on. A suspicion that does not persist is a vertical impact.
+  change applies only from then on. A suspicion that does not persist is a vertical impact
+  when the mean over the first half of its hold exceeded ``VERTICAL_IMPACT_DRIFTS`` drifts (a
+  shove); a smaller one is dropped without an event (noise or a step below ``detect_mass``:
+  reporting those as impacts gave false events under realistic sensing).
 * **impact** (pendulum strike, push): a transient external wrench, seen as a large horizontal
   force innovation: chi-square (2 dof) of e_xy over its variance above ``impact_chi2``. Updates
   and the CUSUM freeze until ``impact_holdoff`` after the last alarm (nothing is learnt from it;
@@ -170,6 +173,11 @@ WARMUP_TAUS = 5.0
 """Updates and event tests start this many filter time constants after power-on (the filters
 start from a raw sample, whose noise is not yet filtered)."""
 MIN_MASS = 1.0
+VERTICAL_IMPACT_DRIFTS = 3.0
+"""A load/unload suspicion that does not persist is reported as a (vertical) impact only when
+the mean vertical innovation over the first half of its hold exceeded this many CUSUM drifts
+(0.5 detect_mass g each); chosen on the tuning cases (trot-in-place [0.05, 0.04] and
+[-0.06, 0.03] m, the payload scenario with 15-60 kg, the pendulum; realistic plant)."""
 """Lower clamp of the mass estimate, kg (keeps the payload position finite)."""
 MIN_PAYLOAD = 1.0
 """|m_pyl| below this reports no payload position, kg."""
@@ -409,7 +417,8 @@ def build_wrench_function() -> ca.Function:
     confirm = ca.logic_and(ca.logic_and(decide, persists), 1 - in_impact)
     dropped_by_impact = ca.logic_and(suspecting, in_impact)
     cancel = ca.logic_or(ca.logic_and(decide, 1 - persists), dropped_by_impact)
-    vertical_impact = ca.logic_and(ca.logic_and(decide, 1 - persists), 1 - in_impact)
+    vertical_impact = ca.logic_and(ca.logic_and(ca.logic_and(decide, 1 - persists), 1 - in_impact),
+                                   early_mean > VERTICAL_IMPACT_DRIFTS * drift)
     suspect = ca.if_else(start, ca.if_else(alarm_up, 1, -1),
                          ca.if_else(ca.logic_or(confirm, cancel), 0, suspect_prev))
     onset = ca.if_else(start, ca.if_else(alarm_up, tz_up, tz_dn), M["suspect_onset"])

@@ -16,8 +16,11 @@ random draw, over :data:`SEEDS`; the run's id is ``<base>.<column>`` or ``<base>
 **Methods.** ``method = "paper"`` runs the paper's estimator (:data:`PAPER_COM`: eq. 19 on every
 sample of the stance, ``stance_window = [0, 1]``, and no wait after a command change,
 ``steady_time = 0``; for Table 3 also eq. 24, ``method = "com-shift"``, sampling once the CoM
-estimate has settled); ``"tuned"`` runs our defaults (the 0.3-0.7 stance window and the 1 s
-wait, both tuned on V-A; the ``impulse`` payload identification); ``"none"`` has no adaptation.
+estimate has settled); ``"tuned"`` runs our defaults of the same estimator family (the 0.3-0.7
+stance window and the 1 s wait, both tuned on V-A; the ``impulse`` payload identification);
+``"none"`` has no adaptation; ``"wrench"`` runs the wrench estimator of issue 9
+(``controller.com.method = "wrench"``). Every run names its ``controller.com.method``
+explicitly, so the report does not depend on that key's default.
 
 **Tuning set vs held-out set** (:data:`TUNING_SET`): every gain, window and threshold was tuned
 on V-A's ``com-offset`` (CoM [0.15, -0.08] m), its ``pendulum`` and the ``payload`` scenario (a
@@ -25,28 +28,22 @@ Table 3 cell); ``k_v`` y on the pushes of the robustness campaign. The held-out 
 (:func:`heldout_coms`, :func:`heldout_payloads`) are drawn with the fixed seed
 :data:`HELDOUT_SEED`; nothing was tuned on them.
 
-**Budget** (the whole report within 15 min on the 2-core machine, 2 Dask workers). Simulated time
-per column (``scalf reproduce`` prints the estimate before running):
+**Budget** (the whole report within 15 min on the 2-core machine, 2 Dask workers; measured
+0.175 s of worker wall time per simulated second on 2026-12-15, i.e. 5.7x real time per worker).
 
-============  ====================================================================  ==========
-section       ideal column                                                          simulated
-============  ====================================================================  ==========
-V-A           paper / tuned / no adaptation, 20 s; pendulum paper / tuned, 20 s      100 s
-V-B           4 CoMs x paper / tuned, 40 s (statistics over [10, 40] s)              320 s
-V-C           paper method, force sigma 100-400 N and position 1, 3.5 mm,           900 s
-              30 s, 5 seeds
-V-D           moving load: vx 0.2 (paper, tuned, none), vx 0.5 and vy 0.2 (paper,    315 s
-              tuned), 45 s
-V-E           Table 3 (20 cells) impulse 24 s + eq. 24 36 s, loaded at 10 s and     1200 s
-              unloaded at 17 s / 25 s
-held-out      10 CoMs x paper / tuned, 20 s; 10 payloads x impulse 24 s / eq. 24    920 s
-              28 s
-============  ====================================================================  ==========
+* ``ideal``: every case. V-A paper / tuned / wrench / none and the pendulum paper / tuned /
+  wrench, 20 s, plus the 100 kg pushes (wrench); V-B 4 CoMs x paper / tuned 40 s and wrench 20 s;
+  V-C paper 30 s x 5 seeds and wrench 20 s x 2 seeds (:data:`VC_WRENCH_SEEDS`, budget); V-D 3
+  speeds x paper / tuned / wrench (+ none at 0.2 m/s), 45 s; V-E Table 3 impulse 24 s, eq. 24
+  36 s, wrench 9 s; held-out 10 CoMs x paper / tuned 20 s, wrench 10 s; 10 payloads (20-120 kg)
+  x eq. 24 28 s / impulse 24 s / wrench 9 s; 10 payloads (0-150 kg) x impulse 16 s / wrench 9 s.
+* ``realistic`` (5 seeds): :data:`SUBSET` and :data:`REALISTIC_EXTRA` (the wrench estimator beside
+  the paper's family in V-A, V-D, V-E, the pendulum and the 100 kg pushes, and the held-out
+  cases); Table 3 with the wrench estimator and the 0-150 kg impulse set on 3 seeds
+  (:data:`REALISTIC_SEEDS`), the tuned held-out CoMs 12 s (:data:`REALISTIC_DURATION_S`).
+* ``prototype``: :data:`SUBSET` (the paper's family only) on :data:`PROTOTYPE_SEEDS` seeds.
 
-``realistic`` and ``prototype`` run a subset (:data:`SUBSET`: V-A paper / tuned / none, V-D vx
-0.2 tuned, two Table 3 cells by both methods) over 5 seeds: about 1125 s each. In all about
-6000 s simulated; at the 6.25x real time per worker measured for the ideal plant on 2026-12-14
-and an assumed 5x for the realistic one (slower), about 10 min on two workers.
+In all about 9660 s simulated, 533 runs (``scalf reproduce`` prints the estimate before running).
 """
 
 from __future__ import annotations
@@ -107,6 +104,12 @@ TUNING_SET = (
     ("payload scenario (CoM [0.09, -0.07] m, 60 kg; a Table 3 cell)", "impulse identification, "
      "detect_mass, settle_time 3 s"),
     ("robustness pushes, seeds 0, 1, 3", "k_v y 0.25"),
+    ("trot-in-place, CoM [0.05, 0.04] and [-0.06, 0.03] m, realistic, seeds 1-3",
+     "wrench estimator under realistic sensing: sigma_force, sigma_moment, detect_mass, "
+     "torque_offset_time, sigma_floor (the realistic preset)"),
+    ("payload scenario (CoM [0.09, -0.07] m, cabin) with 15, 20, 60 kg loaded at 3 s and "
+     "unloaded at 6.5 s, and the pendulum, realistic, seeds 1-3",
+     "wrench: vertical-impact threshold (VERTICAL_IMPACT_DRIFTS), detect_mass, q_mass"),
 )
 """(case, what was tuned on it): the tuning set."""
 
@@ -569,8 +572,9 @@ def _short(case: Experiment, duration: float, horizon: float | None = None,
 
 
 QUICK = (_short(VA_PAPER, 10.0, 6.0), _short(VA_TUNED, 10.0, 6.0),
-         _short(VA_WRENCH, 10.0, 6.0), _short(VA_NO_ADAPT, 10.0, 6.0), _short(VB_PAPER[0], 12.0, 6.0),
-         _short(VC_FORCE[-1], 12.0, 6.0), _short(VD_ADAPT, 10.0),
+         _short(VA_WRENCH, 10.0, 6.0), _short(VA_NO_ADAPT, 10.0, 6.0),
+         _short(VB_PAPER[0], 12.0, 6.0), _short(VC_FORCE[-1], 12.0, 6.0),
+         _short(VD_ADAPT, 10.0),
          _short(VE[-1], 16.0, extra=("payload.load_time=5.0", "payload.unload_time=11.0")))
 """``scalf reproduce --quick``: a few short cases (CI), one seed."""
 QUICK_OTHER_COLUMNS = ("va-tuned", "va-wrench")

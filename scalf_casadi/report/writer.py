@@ -506,7 +506,8 @@ def _side_by_side(summary: dict) -> list[str]:
                            ("convergence_s", "held-out CoMs convergence [s]")):
             rows.append([label, *(_mw(ho["com"].get(m, {}).get(key)) for m in METHODS)])
         rows.append(["held-out CoMs: runs fallen",
-                     *(f"{ho['com'][m]['fell']} of {sum(len(x['runs']) for x in ho['com'][m]['cases'])}"
+                     *(f"{ho['com'][m]['fell']} of "
+                       f"{sum(len(x['runs']) for x in ho['com'][m]['cases'])}"
                        if m in ho["com"] else "-" for m in METHODS)])
         pl = ho["payload"]
         rows.append(["held-out payloads 20-120 kg, mass error [%]",
