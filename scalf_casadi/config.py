@@ -755,8 +755,11 @@ REALISM_PRESETS: dict[str, dict] = {
         },
         # The wrench estimator's noise model and offset calibration for these sensors (chosen on
         # the tuning cases trot-in-place with CoM [0.05, 0.04] and [-0.06, 0.03]; docs/theory.md).
+        # detect_mass 20 kg (was 30): with the vertical-impact rule of estimation/wrench.py a
+        # 20 kg step at the cabin is found with no false event on the tuning cases (payload
+        # scenario 15/20/60 kg, trot-in-place, pendulum, moving-load, trot-forward, turn).
         "controller": {"estimator": {"attitude": "filter", "joint_velocity": "difference"},
-                       "wrench": {"sigma_force": 190.0, "detect_mass": 30.0,
+                       "wrench": {"sigma_force": 190.0, "detect_mass": 20.0,
                                   "sigma_moment": 300.0, "torque_offset_time": 2.0,
                                   "sigma_floor": [2.0, 0.003]}},
     },
