@@ -145,3 +145,16 @@ def test_no_false_events_over_a_long_noisy_trot():
     assert res.events() == []
     assert np.abs(m_err).max() < 0.01 * 320.0
     assert np.all(np.abs(c_err).max(axis=0) < 0.005)
+
+
+def test_small_vertical_transient_is_dropped_without_an_event():
+    """A 120 N downward push for 0.15 s raises a load suspicion (beyond the 49 N drift of the
+    default 10 kg) that does not persist, and its first-half mean stays below 3 drifts: it is
+    dropped without any event (reporting it as an impact gave false events under realistic
+    noise), and the mass is not changed."""
+    seq = simulate(3.5, seed=52, pushes=[Push(T_EVENT, 0.15, (0.0, 0.0, -120.0))])
+    res = _run(seq)
+    events = res.events()
+    print(f"small vertical transient: events {events}; mass after {res.get('m')[-1]:.2f} kg")
+    assert events == []
+    assert abs(res.get("m")[-1] - 320.0) < 0.01 * 320.0
