@@ -405,12 +405,14 @@ class ComEstimatorConfig:
         "compares the forces; [0, 1] is the paper's (every sample)", length=2, ge=0.0, le=1.0)
     steady_time: float = spec(1.0, "eq. 19 compares forces only this long after the command "
                               "last changed, s (0: the paper's, always)", ge=0.0, le=60.0)
-    method: str = spec("paper", "CoM and mass estimator driving the MPC, the footholds and the "
-                       "stand: 'paper' (eq. 17-22 for the CoM, eq. 23-24 with payload_id.* for "
-                       "the mass) or 'wrench' (the trunk's Newton-Euler balance with a "
-                       "covariance and load/unload/impact events, estimation/wrench.py, "
-                       "controller.wrench.*; issue 9). Both run every tick; this selects which "
-                       "one the controller uses", choices=("paper", "wrench"))
+    method: str = spec("wrench", "CoM and mass estimator driving the MPC, the footholds and "
+                       "the stand: 'paper' (eq. 17-22 for the CoM, eq. 23-24 with payload_id.* "
+                       "for the mass; the Sec. V scenarios set it) or 'wrench' (the trunk's "
+                       "Newton-Euler balance with a covariance and load/unload/impact events, "
+                       "estimation/wrench.py, controller.wrench.*; issue 9; the default: better "
+                       "on the held-out cases under realistic sensing, docs/wrench-evaluation.md)"
+                       ". Both run every tick; this selects which one the controller uses",
+                       choices=("paper", "wrench"))
 
 
 @dataclass(frozen=True)
@@ -759,6 +761,7 @@ REALISM_PRESETS: dict[str, dict] = {
         # 20 kg step at the cabin is found with no false event on the tuning cases (payload
         # scenario 15/20/60 kg, trot-in-place, pendulum, moving-load, trot-forward, turn).
         "controller": {"estimator": {"attitude": "filter", "joint_velocity": "difference"},
+                       "com": {"method": "wrench"},
                        "wrench": {"sigma_force": 190.0, "detect_mass": 20.0,
                                   "sigma_moment": 300.0, "torque_offset_time": 2.0,
                                   "sigma_floor": [2.0, 0.003]}},

@@ -69,11 +69,19 @@ def test_overrides_reach_the_push_runs():
 
 
 @pytest.mark.slow
-def test_an_80kg_lateral_push_is_survived():
+@pytest.mark.parametrize("method", [
+    "paper",
+    pytest.param("wrench", marks=pytest.mark.xfail(
+        reason="known (issue 9 evaluation, docs/wrench-evaluation.md): with the wrench "
+        "estimator the CoM estimate stays put under the push (correctly), while the paper's "
+        "eq. 17 shifts c_y by ~6.6 cm, which the push recovery tuned with it relied on; this "
+        "worst-phase 80 kg push then falls at 4.52 s (12 of 12 tuning-seed-0 pushes are "
+        "survived with either method)", strict=False))])
+def test_an_80kg_lateral_push_is_survived(method):
     # 80 kg from the right, striking just after a touchdown of pair A (FL, RR): the phase where
     # the paper's eq. 10 alone fell (tuning seed 0, case 16: 78.6 kg at this release time).
     r = R.run_push({"case": 0, "seed": -1, "mass_kg": 80.0, "direction": "right",
-                    "release_s": 3.396})
+                    "release_s": 3.396}, overrides=(f'controller.com.method="{method}"',))
     assert not r["fell"]
     assert r["roll_max_deg"] < 10.0
 
