@@ -136,11 +136,20 @@ def _reading_guide() -> list[str]:
          "delay, torque-sensor noise and bias, IMU noise, no orientation or velocity sensor); "
          "`realistic + prototype` adds `robot.variant = \"prototype\"` (Table 1's prototype, "
          "15 kg legs). The realistic columns run a subset (V-A, V-D at 0.2 m/s, two Table 3 "
-         "cells).", "",
+         "cells; `realistic` also the wrench estimator beside the paper's family there, the "
+         "pendulum, the 100 kg pushes, Table 3 with the wrench estimator on 3 seeds and the "
+         "held-out cases); the prototype column runs 2 seeds and V-C's wrench rows 2 (budget).",
+         "- **Methods.** Every run names `controller.com.method`: `paper` for the paper's "
+         "method and our tuned variant of it, `wrench` for the wrench estimator of issue 9 "
+         "(kind b against the paper's numbers, kind d `[issue 9, wrench]` for issue 9's own "
+         "figures: the band <= 1.5 s, error <= 0.5 cm, mass <= 3 %, position <= 3 cm, "
+         "load / unload <= 0.3 s, no load event for an impact and back in the band <= 1 s, "
+         "|error| < 2 sigma in >= 90 % of the samples, no false events).", "",
          "**Tuning set** (every gain, window and threshold was chosen on these; they are not "
          f"evidence of generalisation). The **held-out set** is drawn with the fixed seed "
          f"{HELDOUT_SEED} (10 CoMs in |c_x| <= 18 cm, |c_y| <= 10 cm; 10 payloads of 20-120 kg "
-         "over the deck) and nothing was tuned on it.", ""]
+         "over the deck, and issue 9's 10 of 0-150 kg drawn with the seed + 2) and nothing was "
+         "tuned on it.", ""]
     L += _table(["tuning case", "what was tuned on it"], [list(t) for t in TUNING_SET]) + [""]
     return L
 
@@ -427,7 +436,10 @@ def _heldout(s: dict, figs: dict) -> list[str]:
          "(|x| <= 60 cm, |y| <= 25 cm, inside the trunk's 68 x 28.5 cm half-footprint), on a "
          "trunk CoM uniform in |c_x| <= 10 cm, |c_y| <= 5 cm, loaded at 10 s. The paper assumes a "
          "known cabin: for eq. 24 the controller's `payload_id.cabin_position` is set to the "
-         "drawn position; `impulse` is not told it (it does not need it).", ""]
+         "drawn position; `impulse` is not told it (it does not need it). Issue 9 adds 10 payloads "
+         "of 0-150 kg (seed + 2, the same deck and CoM bounds): the wrench estimator runs both "
+         "sets (loaded at 3 s, unloaded at 6.5 s, 9 s; the position not told), `impulse` the "
+         "0-150 kg set too (loaded at 8 s, 16 s); the wrench held-out CoMs run 10 s.", ""]
     for method, d in s.get("com", {}).items():
         cs = d["convergence_s"]
         worst = (_f(cs["worst"]) + " s" if not cs["n_missing"]

@@ -42,7 +42,10 @@ def settled_force_bias(log, half_period: float) -> float:
 
 @pytest.fixture(scope="module")
 def in_place():
-    return run("trot-in-place", "duration=5")
+    # The paper's estimator family: these tests check eq. 20's m_r over the stand (with the
+    # wrench estimator, the default since issue 9's evaluation, the prototype's total mass
+    # reads 339.5 kg for 335.1: docs/wrench-evaluation.md).
+    return run("trot-in-place", "duration=5", 'controller.com.method="paper"')
 
 
 @pytest.mark.parametrize("name, command", [("trot-forward", (0.5, 0.0, 0.0)),
