@@ -320,6 +320,16 @@ class GaitConfig:
                               gt=0.0, le=0.3)
     stand_time: float = spec(0.5, "time standing on four feet before the trot starts, s",
                              ge=0.0, le=60.0)
+    contact_aware: bool = spec(True, "beyond the paper (issue 8): a scheduled stance leg gets "
+                               "MPC forces and leg-odometry weight only once its foot is sensed "
+                               "on the ground (leg kinematics); until then it keeps reaching "
+                               "down under swing control (control/contact.py); false: the clock")
+    contact_clearance: float = spec(0.02, "contact-aware stance: clearance of the foot sphere "
+                                    "above the estimated ground below which it is in contact, m",
+                                    gt=0.0, le=0.2)
+    contact_timeout: float = spec(0.1, "contact-aware stance: time after the scheduled touchdown "
+                                  "when a foot not sensed down gets its forces anyway, s",
+                                  ge=0.0, le=0.3)
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,7 @@ import numpy as np
 
 from scalf_casadi.codegen.build import CompilerNotFound, VmFunction, load_functions
 from scalf_casadi.config import ControllerConfig, ScenarioConfig
+from scalf_casadi.control.contact import contact_update, foot_clearance, late_swing_time
 from scalf_casadi.control.gait import trot_phase
 from scalf_casadi.control.mpc import MpcProblem, MpcSolver
 from scalf_casadi.control.stand import distribute_wrench, stand_wrench
@@ -48,7 +49,7 @@ from scalf_casadi.kinematics.robot import RobotDescription, load_robot, robot_de
 from scalf_casadi.layout import Field, Layout
 from scalf_casadi.model.state import MPC_INPUT, TRUNK_STATE
 from scalf_casadi.model.trunk import gravity_vector
-from scalf_casadi.rotations import rot_z
+from scalf_casadi.rotations import quat_to_rot, rot_z
 from scalf_casadi.signals import COMMAND, SENSORS
 
 FAULT_KINDS = ("sensor_not_finite", "qp_failed", "torque_limit", "attitude_limit")
@@ -132,6 +133,12 @@ CTRL_PARAMS = Layout("controller_params", [
       for f in WRENCH_PARAMS.fields if f.name not in _WRENCH_SHARED],
     Field("torque_offset_time", 1, "s", "torque-offset calibration: averaging time (0: off)"),
     Field("actuator_lag", 1, "s", "torque-offset calibration: assumed actuator time constant"),
+    # Issue 8, contact-aware stance (control/contact.py):
+    Field("contact_aware", 1, "1", "1: a scheduled stance leg gets forces and odometry weight "
+          "only once in contact; 0: the clock"),
+    Field("contact_clearance", 1, "m", "foot clearance below which a stance foot is in contact"),
+    Field("contact_timeout", 1, "s", "time after the scheduled touchdown when a foot counts as "
+          "in contact anyway"),
 ])
 """Gains and robot constants of the tick (FMU parameters)."""
 
@@ -192,6 +199,8 @@ MEMORY = Layout("controller_memory", [
     Field("tau_cmd", N_JOINTS, "N m", "torque command of the last tick"),
     Field("tau_model", N_JOINTS, "N m", "torque command through the assumed actuator lag"),
     Field("tau_offset", N_JOINTS, "N m", "torque-sensor offset estimate"),
+    # Issue 8, contact-aware stance (control/contact.py):
+    Field("contact", N_LEGS, "1", "latched contact of the scheduled stance legs"),
 ])
 """Everything the controller remembers from one tick to the next."""
 
@@ -269,7 +278,9 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
             WRENCH_PARAMS.fields,
             WRENCH_PARAMS.unpack(wrench_estimator(cfg, robot).params_vector()).values())
            if f.name not in _WRENCH_SHARED},
-        torque_offset_time=cfg.wrench.torque_offset_time, actuator_lag=cfg.wrench.actuator_lag))
+        torque_offset_time=cfg.wrench.torque_offset_time, actuator_lag=cfg.wrench.actuator_lag,
+        contact_aware=float(cfg.gait.contact_aware), contact_clearance=cfg.gait.contact_clearance,
+        contact_timeout=cfg.gait.contact_timeout))
 
 
 def wrench_estimator(cfg: ControllerConfig, robot: RobotDescription) -> WrenchEstimator:
@@ -294,7 +305,8 @@ def initial_memory(cfg: ControllerConfig) -> np.ndarray:
                             detected_at=-1.0, cmd_steady=cfg.com.steady_time,
                             last_sensors=SENSORS.pack(dict(quat=[1.0, 0.0, 0.0, 0.0]),
                                                       default=0.0),
-                            att_quat=[1.0, 0.0, 0.0, 0.0]), default=0.0)
+                            att_quat=[1.0, 0.0, 0.0, 0.0], contact=[1.0] * N_LEGS),
+                       default=0.0)
 
 
 def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
@@ -322,9 +334,20 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
 
     t = M["t"] + dt
     gait = trot_phase(t, period, P["stand_time"])
-    trust = odometry_trust(gait.stance, gait.trotting, period / 2 - gait.t_switch, period / 2)
-    # Issue 8: attitude and joint velocities from the controller's own filters if selected.
+    # Contact-aware stance (control/contact.py): a scheduled stance leg gets forces and odometry
+    # weight once its foot is sensed down (kinematics, the last tick's height).
     use_filter = P["attitude_filter"] > 0.5
+    R_pre = quat_to_rot(ca.if_else(use_filter, M["att_quat"], S["quat"]))
+    p_pre = ca.reshape(leg_kin(S["q"])[0], 3, N_LEGS).T
+    stance_prev = ca.if_else(M["pair"] < 0, ca.DM.ones(N_LEGS),
+                             ca.vertcat(*_stance_of_pair(M["pair"])))
+    t_in_stance = period / 2 - gait.t_switch
+    contact = contact_update(M["contact"], gait.stance, stance_prev, gait.trotting, t_in_stance,
+                             foot_clearance(p_pre, R_pre, M["p"][2], P["foot_radius"]),
+                             P["contact_aware"], P["contact_clearance"], P["contact_timeout"])
+    late = gait.stance - contact          # scheduled stance, not yet in contact
+    trust = odometry_trust(gait.stance, gait.trotting, t_in_stance, period / 2) * contact
+    # Issue 8: attitude and joint velocities from the controller's own filters if selected.
     dq_diff = difference_velocity(S["q"], M["q_prev"], M["dq_est"], dt,
                                   P["joint_velocity_cutoff"], M["t"] < 0.5 * dt)
     dq = ca.if_else(P["joint_velocity_difference"] > 0.5, dq_diff, S["dq"])
@@ -381,13 +404,15 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
         lifted = ca.logic_and(gait.stance[i] < 0.5, was_stance > 0.5)
         new_swing.append(lifted)
         xy_prev = ca.if_else(lifted, p_F_H[0:2], M["foot_ref"][3 * i:3 * i + 2])
-        p_ref, v_ref = swing_reference(xy_prev, land, gait.t_swing, period, dt, height,
+        # A late stance leg (scheduled, no contact yet) goes on with its swing, reaching down.
+        t_sw = ca.if_else(late[i] > 0.5, late_swing_time(gait.t_switch, period), gait.t_swing)
+        p_ref, v_ref = swing_reference(xy_prev, land, t_sw, period, dt, height,
                                        P["foot_radius"], P["step_height"])
         f_H = virtual_model_force(p_ref, v_ref, p_F_H, v_F_H, P["swing_kp"], P["swing_kd"])
         tau_i = est.J_B[i].T @ (R_HB.T @ f_H)
         # swing: J^T F_vmc + tau_leg; stance: tau_leg here, -J^T R^T F added by actuate
-        tau_free[3 * i:3 * i + 3] = (1 - gait.stance[i]) * tau_i + tau_leg[3 * i:3 * i + 3]
-        foot_ref_next[3 * i:3 * i + 3] = ca.if_else(gait.stance[i] > 0.5, p_F_H, p_ref)
+        tau_free[3 * i:3 * i + 3] = (1 - contact[i]) * tau_i + tau_leg[3 * i:3 * i + 3]
+        foot_ref_next[3 * i:3 * i + 3] = ca.if_else(contact[i] > 0.5, p_F_H, p_ref)
 
     # Stance-force map tau = -J^T R_WB^T F (paper Sec. III), plus tau_leg held in tau_free.
     force_map = ca.SX.zeros(9 * N_LEGS)
@@ -429,7 +454,9 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
                            m_r_sel + m_pyl_sel - P["trunk_mass"])
     assert mpc_input.numel() == MPC_INPUT.size
 
-    due = ca.logic_and(gait.trotting, ca.logic_or(touchdown,
+    # A late foot that touches gets the held forces of its pair; solve again then.
+    arrived = ca.sum1(contact * (1 - M["contact"]) * stance_prev) > 0.5
+    due = ca.logic_and(gait.trotting, ca.logic_or(ca.logic_or(touchdown, arrived),
                                                   M["ticks_since_mpc"] + 1 >= P["decimation"]))
 
     forces_held = ca.if_else(gait.trotting, _mask_forces(M["forces"], gait.stance),
@@ -437,7 +464,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     faults = M["faults"] + ca.vertcat(bad_frame, 0, 0, ca.logic_and(tilted, M["safe_stop"] < 0.5))
     # Safe stop (latched): no stance forces, every joint damped.
     tau_free = ca.if_else(safe_stop, -P["safe_damping"] * dq, tau_free)
-    stance_out = ca.if_else(safe_stop, ca.DM.zeros(N_LEGS), gait.stance)
+    stance_out = ca.if_else(safe_stop, ca.DM.zeros(N_LEGS), contact)
     due = ca.logic_and(due, 1 - safe_stop)
     mem_next = MEMORY.pack_sx(dict(
         t=t, p=est.p_W, v=est.v_W, foot_ref=foot_ref_next, forces=forces_held, pair=gait.pair,
@@ -446,7 +473,8 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
         gyro_bias=att_next.bias, att_ready=att_next.ready, a_corr=a_corr,
         att_carry=att_next.carry, q_prev=S["q"], dq_est=dq_diff,
         **{k: ce[k] for k in _ESTIMATOR_MEMORY}, wrench=wr["mem"], wrench_m_r=wr["m_r"],
-        tau_cmd=M["tau_cmd"], tau_model=wr["tau_model"], tau_offset=wr["tau_offset"]))
+        tau_cmd=M["tau_cmd"], tau_model=wr["tau_model"], tau_offset=wr["tau_offset"],
+        contact=contact))
     aux = AUX.pack_sx(dict(tau_free=tau_free, force_map=force_map, stance=stance_out,
                            fallback=static_forces))
     estimate = ESTIMATE.pack_sx(dict(
