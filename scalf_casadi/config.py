@@ -324,7 +324,7 @@ class GaitConfig:
                                "MPC forces and leg-odometry weight only once its foot is sensed "
                                "on the ground (leg kinematics); until then it keeps reaching "
                                "down under swing control (control/contact.py); false: the clock")
-    contact_clearance: float = spec(0.02, "contact-aware stance: clearance of the foot sphere "
+    contact_clearance: float = spec(0.01, "contact-aware stance: clearance of the foot sphere "
                                     "above the estimated ground below which it is in contact, m",
                                     gt=0.0, le=0.2)
     contact_timeout: float = spec(0.1, "contact-aware stance: time after the scheduled touchdown "
