@@ -26,7 +26,7 @@ import numpy as np
 from scalf_casadi.codegen.build import CompilerNotFound, VmFunction, load_functions
 from scalf_casadi.config import ControllerConfig, ScenarioConfig
 from scalf_casadi.control.contact import contact_update, foot_clearance, late_swing_time
-from scalf_casadi.control.gait import trot_phase
+from scalf_casadi.control.gait import strike_shift, trot_phase
 from scalf_casadi.control.mpc import MpcProblem, MpcSolver
 from scalf_casadi.control.stand import distribute_wrench, stand_wrench
 from scalf_casadi.control.swing import landing_point, swing_reference, virtual_model_force
@@ -139,6 +139,10 @@ CTRL_PARAMS = Layout("controller_params", [
     Field("contact_clearance", 1, "m", "foot clearance below which a stance foot is in contact"),
     Field("contact_timeout", 1, "s", "time after the scheduled touchdown when a foot counts as "
           "in contact anyway"),
+    Field("strike_error", 1, "m/s", "lateral velocity error that makes the swing legs land "
+          "sooner"),
+    Field("strike_swing_min", 1, "s", "shortest swing before it may be shortened"),
+    Field("strike_remaining", 1, "s", "stance time left after the clock jumps ahead"),
 ])
 """Gains and robot constants of the tick (FMU parameters)."""
 
@@ -201,6 +205,7 @@ MEMORY = Layout("controller_memory", [
     Field("tau_offset", N_JOINTS, "N m", "torque-sensor offset estimate"),
     # Issue 8, contact-aware stance (control/contact.py):
     Field("contact", N_LEGS, "1", "latched contact of the scheduled stance legs"),
+    Field("gait_shift", 1, "s", "phase shift of the trot clock (strikes, control/gait.py)"),
 ])
 """Everything the controller remembers from one tick to the next."""
 
@@ -280,7 +285,8 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
            if f.name not in _WRENCH_SHARED},
         torque_offset_time=cfg.wrench.torque_offset_time, actuator_lag=cfg.wrench.actuator_lag,
         contact_aware=float(cfg.gait.contact_aware), contact_clearance=cfg.gait.contact_clearance,
-        contact_timeout=cfg.gait.contact_timeout))
+        contact_timeout=cfg.gait.contact_timeout, strike_error=cfg.gait.strike_error,
+        strike_swing_min=cfg.gait.strike_swing_min, strike_remaining=cfg.gait.strike_remaining))
 
 
 def wrench_estimator(cfg: ControllerConfig, robot: RobotDescription) -> WrenchEstimator:
@@ -333,11 +339,19 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     neutral_B = robot.home_foot_positions_B(height)
 
     t = M["t"] + dt
-    gait = trot_phase(t, period, P["stand_time"])
-    # Contact-aware stance (control/contact.py): a scheduled stance leg gets forces and odometry
-    # weight once its foot is sensed down (kinematics, the last tick's height).
     use_filter = P["attitude_filter"] > 0.5
     R_pre = quat_to_rot(ca.if_else(use_filter, M["att_quat"], S["quat"]))
+    # Trot clock, shifted ahead after a lateral strike (control/gait.py; the last tick's velocity
+    # estimate in the heading frame of the current attitude).
+    gait0 = trot_phase(t, period, P["stand_time"], M["gait_shift"])
+    yaw_pre = ca.atan2(R_pre[1, 0], R_pre[0, 0])
+    v_err_y = (rot_z(yaw_pre).T @ M["v"])[1] - cmd[1]
+    gait_shift = strike_shift(M["gait_shift"], gait0.trotting, gait0.t_switch, gait0.t_swing,
+                              v_err_y, P["strike_error"], P["strike_swing_min"],
+                              P["strike_remaining"])
+    gait = trot_phase(t, period, P["stand_time"], gait_shift)
+    # Contact-aware stance (control/contact.py): a scheduled stance leg gets forces and odometry
+    # weight once its foot is sensed down (kinematics, the last tick's height).
     p_pre = ca.reshape(leg_kin(S["q"])[0], 3, N_LEGS).T
     stance_prev = ca.if_else(M["pair"] < 0, ca.DM.ones(N_LEGS),
                              ca.vertcat(*_stance_of_pair(M["pair"])))
@@ -474,7 +488,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
         att_carry=att_next.carry, q_prev=S["q"], dq_est=dq_diff,
         **{k: ce[k] for k in _ESTIMATOR_MEMORY}, wrench=wr["mem"], wrench_m_r=wr["m_r"],
         tau_cmd=M["tau_cmd"], tau_model=wr["tau_model"], tau_offset=wr["tau_offset"],
-        contact=contact))
+        contact=contact, gait_shift=gait_shift))
     aux = AUX.pack_sx(dict(tau_free=tau_free, force_map=force_map, stance=stance_out,
                            fallback=static_forces))
     estimate = ESTIMATE.pack_sx(dict(

@@ -36,12 +36,13 @@ class GaitPhase:
     stance: ca.SX
 
 
-def trot_phase(t: ca.SX, period: ca.SX, stand_time: ca.SX) -> GaitPhase:
-    """Trot schedule at controller time ``t`` (s) for gait period ``period`` (s)."""
+def trot_phase(t: ca.SX, period: ca.SX, stand_time: ca.SX, shift=0) -> GaitPhase:
+    """Trot schedule at controller time ``t`` (s) for gait period ``period`` (s); the clock of
+    the trot runs ``shift`` (s) ahead (:func:`strike_shift`)."""
     half = period / 2
     tg = t - stand_time
     trotting = tg >= 0
-    tg_pos = ca.fmax(tg, 0)
+    tg_pos = ca.fmax(tg, 0) + shift
     in_cycle = ca.fmod(tg_pos, period)
     pair_b = in_cycle >= half
     t_in_half = in_cycle - pair_b * half
@@ -67,3 +68,24 @@ def trot_phase_function() -> ca.Function:
                        [g.trotting, g.pair, g.t_switch, g.t_swing, g.stance],
                        ["t", "period", "stand_time"],
                        ["trotting", "pair", "t_switch", "t_swing", "stance"])
+
+
+def strike_shift(shift_prev, trotting, t_switch, t_swing, v_err_y, threshold, swing_min,
+                 remaining) -> ca.SX:
+    """Phase shift of the trot clock after a lateral strike (beyond the paper; issue 8), s.
+
+    The schedule runs on ``t + shift``. When the lateral velocity error |v_y - v_d,y| (H, m/s)
+    passes ``threshold`` while the swing pair has swung at least ``swing_min`` (s) and more than
+    ``remaining`` (s) of the stance is left, the clock jumps ahead so that only ``remaining`` is
+    left: the swing legs land ``t_switch - remaining`` sooner, at the landing points of eq. 10
+    (with the capture-point term), instead of waiting out the half-cycle. Off with
+    ``threshold`` above any reachable error.
+
+    Args:
+        shift_prev: shift of the last tick, s. trotting: 1 while trotting.
+        t_switch, t_swing: schedule at ``t + shift_prev`` (:func:`trot_phase`), s.
+        v_err_y: lateral velocity error, H, m/s.
+    """
+    jump = ca.logic_and(ca.logic_and(trotting, ca.fabs(v_err_y) > threshold),
+                        ca.logic_and(t_swing >= swing_min, t_switch > remaining))
+    return shift_prev + ca.if_else(jump, t_switch - remaining, 0)

@@ -114,6 +114,7 @@ CTRL_RANGES: dict[str, Range] = {
     "torque_offset_time": (0.0, 1000.0), "actuator_lag": (0.0, 0.2),
     # Issue 8, contact-aware stance (controller.gait.contact_*; the config's bounds)
     "contact_aware": (0.0, 1.0), "contact_clearance": (1e-6, 0.2), "contact_timeout": (0.0, 0.3),
+    "strike_error": (1e-6, 10.0), "strike_swing_min": (0.0, 0.5), "strike_remaining": (1e-6, 0.5),
 }
 """Inclusive ranges of ``CTRL_PARAMS`` (strictly positive values get a small positive min)."""
 
