@@ -330,7 +330,7 @@ class GaitConfig:
     contact_timeout: float = spec(0.1, "contact-aware stance: time after the scheduled touchdown "
                                   "when a foot not sensed down gets its forces anyway, s",
                                   ge=0.0, le=0.3)
-    strike_error: float = spec(10.0, "beyond the paper (issue 8): lateral velocity error "
+    strike_error: float = spec(0.6, "beyond the paper (issue 8): lateral velocity error "
                                "|v_y - v_d,y| (H) beyond which the trot clock jumps ahead so the "
                                "swing legs land sooner (control/gait.py; 10: off), m/s", gt=0.0,
                                le=10.0)
