@@ -71,15 +71,19 @@ def test_prototype_trots_in_place_with_its_mass_measured(in_place):
     assert abs(settled_force_bias(log, 1 / 3)) < 10.0
 
 
-def test_without_leg_dynamics_forces_and_mass_are_off(in_place):
+def test_without_leg_dynamics_forces_and_mass_are_off():
     """The same run with the compensation off: eq. 20 misses the legs' weight (measured bias
     -49 N per stance foot, m_r 315.8 kg) and the trunk sags (measured 1.3 mm in 5 s, 3.7 mm
-    over 8 s)."""
-    log, m, _ = run("trot-in-place", "duration=5", "controller.leg_dynamics=false")
+    over 8 s). The sag is compared with the clock's stance (``contact_aware=false``) in both
+    runs: with the compensation on, the heavy legs land 6-7 ms late and the contact-aware stance
+    alone lowers the mean height by 2.4 mm (measured 0.6976 vs 0.7000 m)."""
+    clock = "controller.gait.contact_aware=false"
+    log, m, _ = run("trot-in-place", "duration=5", "controller.leg_dynamics=false", clock)
+    _, m_on, _ = run("trot-in-place", "duration=5", clock)
     assert not m["fell"]
     assert settled_force_bias(log, 1 / 3) < -30.0
     assert log["est_m_r"][-1] < TOTAL_MASS - 10.0
-    assert m["height_m"]["mean"] < in_place[1]["height_m"]["mean"] - 0.0008
+    assert m["height_m"]["mean"] < m_on["height_m"]["mean"] - 0.0008
 
 
 def test_prototype_finds_the_com():
