@@ -69,14 +69,7 @@ def test_overrides_reach_the_push_runs():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("method", [
-    "paper",
-    pytest.param("wrench", marks=pytest.mark.xfail(
-        reason="known (issue 9 evaluation, docs/wrench-evaluation.md): with the wrench "
-        "estimator the CoM estimate stays put under the push (correctly), while the paper's "
-        "eq. 17 shifts c_y by ~6.6 cm, which the push recovery tuned with it relied on; this "
-        "worst-phase 80 kg push then falls at 4.52 s (12 of 12 tuning-seed-0 pushes are "
-        "survived with either method)", strict=False))])
+@pytest.mark.parametrize("method", ["paper", "wrench"])
 def test_an_80kg_lateral_push_is_survived(method):
     # 80 kg from the right, striking just after a touchdown of pair A (FL, RR): the phase where
     # the paper's eq. 10 alone fell (tuning seed 0, case 16: 78.6 kg at this release time).
