@@ -70,6 +70,6 @@ def contact_update(contact_prev, stance, stance_prev, trotting, t_in_stance, cle
 def late_swing_time(t_switch, period) -> ca.SX:
     """Swing time of eq. 11 for a scheduled stance leg not yet in contact, s: the swing goes on
     past its end, T/2 + (time since the scheduled touchdown) = T - t_switch, so that
-    ``z = -H + r + h_step sin(2 pi t / T)`` keeps going down (at the end-of-swing speed), to h_step below the ground at 3 T / 4 (held
-    there)."""
+    ``z = -H + r + h_step sin(2 pi t / T)`` keeps going down (at the end-of-swing speed), to
+    h_step below the ground at 3 T / 4 (held there)."""
     return ca.fmin(period - t_switch, 0.75 * period)
