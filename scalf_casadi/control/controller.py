@@ -393,7 +393,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
                                                                  zero3, S["acc"])
     S_net = dict(S, tau=S["tau"] - tau_leg)  # eq. 20 then reads F = -J^-T (tau - tau_leg)
     ce = _com_and_payload(M, P, S_net, gait, R_WB, R_WH, v_H, cmd[0:3], t, touchdown, contact_forces)
-    wr = _wrench_estimate(M, P, S, S_net["tau"], gait, est, t, contact_forces)
+    wr = _wrench_estimate(M, P, S, S_net["tau"], gait, contact, est, t, contact_forces)
     # controller.com.method selects the CoM and the mass (0 paper: eq. 17-24, 1 wrench; the
     # if_else keeps the paper's values bit for bit).
     use_wrench = P["com_method"] > 0.5
@@ -623,12 +623,16 @@ def _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd_v, t, touchdown, contac
         m_ref=ca.if_else(finish, m_ref + m_new, m_ref_next))
 
 
-SWITCH_GUARD_S = 0.06
+SWITCH_GUARD_S = 0.10
 """The wrench estimator neither learns nor tests for events this long after each stance switch,
-s (three of its filter time constants; see :func:`_wrench_estimate`)."""
+s: three of its filter time constants (60 ms, measured with the clock gait) plus the ~40 ms by
+which the contact-aware stance lands later under the realistic plant (control/contact.py).
+Set on tuning cases (com-offset seeds 0 and 3, realistic trot-forward, prototype
+trot-sideways): with 60 ms the merged gait left V-A's wrench c_x 0.64-1.1 cm off; 90-100 ms
+0.26-0.44 cm. See :func:`_wrench_estimate`."""
 
 
-def _wrench_estimate(M, P, S, tau_net, gait, est, t, contact_forces) -> dict:
+def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces) -> dict:
     """The wrench estimator's tick inside ``controller_sense`` (issue 9; docs/theory.md recipe).
 
     ``tau_net`` (12,) N m: the measured torques with the legs' own dynamics removed (eq. 20).
@@ -643,9 +647,10 @@ def _wrench_estimate(M, P, S, tau_net, gait, est, t, contact_forces) -> dict:
     F_B = contact_forces(S["q"], tau_corr)                                   # eq. 20
     R_WB = est.R_WB
     e_z = ca.DM([0, 0, 1])
-    # Ground forces of the scheduled stance feet (a swing leg's J^-T tau is its swing force) and
+    # Ground forces of the stance feet in contact (a swing leg's, or a late stance leg's, J^-T tau
+    # is its swing force, control/contact.py) and
     # the contact points (foot centre minus the foot radius along W z), W axes.
-    f_W = ca.vertcat(*[gait.stance[i] * (R_WB @ F_B[3 * i:3 * i + 3]) for i in range(N_LEGS)])
+    f_W = ca.vertcat(*[contact[i] * (R_WB @ F_B[3 * i:3 * i + 3]) for i in range(N_LEGS)])
     # Switch guard: with an actuator lag the old pair unloads ~10-15 ms after the scheduled
     # switch, so for a moment the scheduled forces miss (or, with a force-based contact test,
     # double count) ~700 N; measured on trot-in-place (realistic plant) as a chi-square of
@@ -653,7 +658,7 @@ def _wrench_estimate(M, P, S, tau_net, gait, est, t, contact_forces) -> dict:
     # gets zero stance weights: no update, no event test (its low-passes keep running).
     since = P["period"] / 2 - gait.t_switch
     guard = ca.logic_and(gait.trotting, since < SWITCH_GUARD_S)
-    stance_w = gait.stance * (1 - guard)
+    stance_w = contact * (1 - guard)
     r_W = ca.vertcat(*[R_WB @ est.p_BF[i, :].T - P["foot_radius"] * e_z for i in range(N_LEGS)])
     inputs = WRENCH_INPUT.pack_sx(dict(t=t, stance=stance_w, f_W=f_W, r_W=r_W, acc=S["acc"],
                                        gyro=est.w_B, R_WB=ca.reshape(R_WB.T, 9, 1)))

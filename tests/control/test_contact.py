@@ -110,12 +110,16 @@ def test_a_late_foot_gets_no_mpc_force_until_it_touches(monkeypatch):
     """Realistic plant (10 ms lag + 2 ms delay): the landing feet touch late. Until a foot is
     sensed down, its torques do not depend on the MPC's forces; the flag comes before its
     ground force but by less than 15 ms; by the time-out every foot touched."""
+    import scalf_casadi.sim.backends as backends
     import scalf_casadi.sim.loop as loop
     from scalf_casadi.control.controller import AUX, MEMORY
 
     rows = []
 
-    class Probe(loop.Controller):
+    class Probe(backends.Controller):
+        def _chain(self):  # one call at a time, so this step() is the one the loop calls
+            return False
+
         def step(self, sensors, command):
             mem1, mpc_in, due, aux, est = self._sense(self.mem, sensors, command, self.params)
             u0 = np.zeros(6)
@@ -137,7 +141,7 @@ def test_a_late_foot_gets_no_mpc_force_until_it_touches(monkeypatch):
             self.last_estimate = est.copy()
             return tau.copy()
 
-    monkeypatch.setattr(loop, "Controller", Probe)
+    monkeypatch.setattr(backends, "Controller", Probe)
     cfg = load_scenario("trot-in-place", ['plant.realism="realistic"', "duration=2.0"])
     log = loop.simulate(cfg)
     assert not log.meta["fell"]

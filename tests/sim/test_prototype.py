@@ -79,10 +79,12 @@ def test_without_leg_dynamics_forces_and_mass_are_off():
     -49 N per stance foot, m_r 315.8 kg) and the trunk sags (measured 1.3 mm in 5 s, 3.7 mm
     over 8 s). The sag is compared with the clock's stance (``contact_aware=false``) in both
     runs: with the compensation on, the heavy legs land 6-7 ms late and the contact-aware stance
-    alone lowers the mean height by 2.4 mm (measured 0.6976 vs 0.7000 m)."""
-    clock = "controller.gait.contact_aware=false"
-    log, m, _ = run("trot-in-place", "duration=5", "controller.leg_dynamics=false", clock)
-    _, m_on, _ = run("trot-in-place", "duration=5", clock)
+    alone lowers the mean height by 2.4 mm (measured 0.6976 vs 0.7000 m). The paper's method:
+    its m_r is measured over the stand and kept (the wrench estimator goes on learning the mass,
+    which hides part of the sag)."""
+    clock = "controller.gait.contact_aware=false", 'controller.com.method="paper"'
+    log, m, _ = run("trot-in-place", "duration=5", "controller.leg_dynamics=false", *clock)
+    _, m_on, _ = run("trot-in-place", "duration=5", *clock)
     assert not m["fell"]
     assert settled_force_bias(log, 1 / 3) < -30.0
     assert log["est_m_r"][-1] < TOTAL_MASS - 10.0
