@@ -1,9 +1,10 @@
 """Typed, frozen, documented configuration, loaded from TOML and checked strictly.
 
 Every run is described by one :class:`ScenarioConfig`; a scenario file (``scenarios/*.toml``) holds
-only the keys that differ from the defaults below. Loading rejects unknown keys, wrong types,
-non-finite numbers and out-of-range values with a :class:`ConfigError` whose message names the
-dotted key and what is allowed. Each field documents its unit and frame in ``metadata["doc"]``.
+only the keys that differ from the defaults below. Loading (pydantic, strict) rejects unknown
+keys, wrong types, non-finite numbers and out-of-range values with a :class:`ConfigError` whose
+message names the dotted key and what is allowed. Each field documents its unit and frame in
+``metadata["doc"]``.
 
 Example::
 
@@ -14,14 +15,16 @@ Example::
 from __future__ import annotations
 
 import dataclasses
-import math
+import functools
 import tomllib
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
+import pydantic
 import tomli_w
+from typing_extensions import TypedDict  # pydantic needs this one before Python 3.12
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SCENARIO_DIR = REPO_ROOT / "scenarios"
@@ -621,75 +624,137 @@ def _type_name(tp: Any) -> str:
     return {float: "number", int: "integer", str: "string", bool: "boolean"}.get(tp, str(tp))
 
 
-def _check_number(key: str, value: Any, tp: type, meta: dict) -> float | int:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        name = _type_name(tp)
-        raise ConfigError(f"{key}: expected {'an' if name[0] in 'aeiou' else 'a'} {name}, "
-                          f"got {value!r}")
-    if tp is int and not isinstance(value, int):
-        raise ConfigError(f"{key}: expected an integer, got {value!r}")
-    if not math.isfinite(value):
-        raise ConfigError(f"{key}: must be a finite number, got {value!r}")
-    bounds = [("ge", ">=", lambda a, b: a >= b), ("gt", ">", lambda a, b: a > b),
-              ("le", "<=", lambda a, b: a <= b), ("lt", "<", lambda a, b: a < b)]
-    for name, sym, ok in bounds:
-        b = meta.get(name)
-        if b is not None and not ok(value, b):
-            allowed = " and ".join(f"{s} {meta[n]}" for n, s, _ in bounds if meta.get(n) is not None)
-            raise ConfigError(f"{key}: {value!r} is out of range (allowed: {allowed})")
-    return float(value) if tp is float else value
-
-
-def _check_value(key: str, value: Any, tp: Any, meta: dict) -> Any:
-    origin = typing.get_origin(tp)
-    if origin is tuple:
-        args = typing.get_args(tp)
-        if args[-1] is Ellipsis:  # tuple[X, ...]: a list of any length, each element an X
-            if not isinstance(value, (list, tuple)):
-                raise ConfigError(f"{key}: expected {_type_name(tp)}, got {value!r}")
-            return tuple(_check_value(f"{key}[{i}]", v, args[0], meta)
-                         for i, v in enumerate(value))
-        if not isinstance(value, (list, tuple)) or len(value) != len(args):
-            raise ConfigError(f"{key}: expected {_type_name(tp)}, got {value!r}")
-        return tuple(_check_value(f"{key}[{i}]", v, a, meta) for i, (v, a) in
-                     enumerate(zip(value, args)))
-    if dataclasses.is_dataclass(tp):  # an element of a list of tables
-        return _build(tp, value, f"{key}.")
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{key}: expected true or false, got {value!r}")
-        return value
-    if tp is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{key}: expected a string, got {value!r}")
-        if meta.get("choices") and value not in meta["choices"]:
-            raise ConfigError(f"{key}: {value!r} is not one of {list(meta['choices'])}")
-        return value
-    if tp in (int, float):
-        return _check_number(key, value, tp, meta)
-    raise TypeError(f"unsupported config type {tp} for {key}")
-
-
-def _build(cls: type, data: dict, prefix: str = "") -> Any:
-    """Instantiate ``cls`` from ``data`` (a TOML table), checking every key."""
-    if not isinstance(data, dict):
-        raise ConfigError(f"{prefix.rstrip('.') or 'config'}: expected a table, got {data!r}")
+@functools.cache
+def _fields(cls: type) -> dict[str, tuple[Any, dict]]:
+    """Field name -> (type, metadata) of a section, in declaration order."""
     hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - set(fields))
-    if unknown:
-        raise ConfigError(f"{prefix}{unknown[0]}: unknown key (allowed in "
-                          f"{prefix.rstrip('.') or 'the top level'}: {', '.join(fields)})")
-    kwargs = {}
-    for name, f in fields.items():
-        if name not in data:
-            continue
-        tp = hints[name]
+    return {f.name: (hints[f.name], dict(f.metadata)) for f in dataclasses.fields(cls)}
+
+
+def _pydantic_type(tp: Any, meta: dict) -> Any:
+    """The pydantic type of a field: strict scalars (no str -> number, no bool -> number), the
+    bounds of ``spec()`` on the number or on every element, lists accepted for tuples."""
+    if typing.get_origin(tp) is tuple:
+        args = typing.get_args(tp)
+        if args[-1] is Ellipsis:
+            return tuple[_pydantic_type(args[0], meta), ...]
+        return tuple[tuple(_pydantic_type(a, meta) for a in args)]
+    if dataclasses.is_dataclass(tp):
+        return _section_type(tp)
+    if tp is bool or (tp is str and not meta.get("choices")):
+        return Annotated[tp, pydantic.Strict()]
+    if tp is str:
+        return Literal[meta["choices"]]  # only these strings (a literal is exact already)
+    if tp in (int, float):
+        bounds = {k: meta[k] for k in ("ge", "gt", "le", "lt") if meta.get(k) is not None}
+        extra = {"allow_inf_nan": False} if tp is float else {}
+        return Annotated[tp, pydantic.Field(strict=True, **bounds, **extra)]
+    raise TypeError(f"unsupported config type {tp}")
+
+
+@functools.cache
+def _section_type(cls: type) -> Any:
+    """A TOML table of ``cls`` (unknown keys rejected, every key optional), built into ``cls``."""
+    table = TypedDict(f"{cls.__name__}Table",  # type: ignore[misc]
+                      {name: _pydantic_type(tp, meta) for name, (tp, meta) in _fields(cls).items()},
+                      total=False)
+    table.__pydantic_config__ = pydantic.ConfigDict(extra="forbid")
+    return Annotated[table, pydantic.AfterValidator(lambda d: cls(**d))]
+
+
+@functools.cache
+def _adapter(cls: type) -> pydantic.TypeAdapter:
+    return pydantic.TypeAdapter(_section_type(cls))
+
+
+def _error_order(cls: type, loc: tuple) -> list:
+    """Sort key of a pydantic error location: the order in which a reader meets the problems (at
+    each table its unknown keys first, alphabetically, then the fields in declaration order)."""
+    key, tp = [], cls
+    for part in loc:
         if dataclasses.is_dataclass(tp):
-            kwargs[name] = _build(tp, data[name], f"{prefix}{name}.")
+            fields = _fields(tp)
+            if part not in fields:
+                key.append((0, str(part)))
+                break
+            key.append((1, list(fields).index(part)))
+            tp = fields[part][0]
+        elif typing.get_origin(tp) is tuple and isinstance(part, int):
+            args = typing.get_args(tp)
+            key.append((1, part))
+            tp = args[0] if args[-1] is Ellipsis else args[min(part, len(args) - 1)]
         else:
-            kwargs[name] = _check_value(prefix + name, data[name], tp, dict(f.metadata))
-    return cls(**kwargs)
+            break
+    return key
+
+
+_NUMBER_ERRORS = ("int_type", "int_from_float", "float_type", "int_parsing", "float_parsing")
+_RANGE_ERRORS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
+
+
+def _error_message(cls: type, error: dict, data: Any) -> str:
+    """Today's one-line message of one pydantic error: the dotted key, the value and what is
+    allowed. Follows ``error["loc"]`` through the sections and ``data``; a table or array of the
+    wrong shape on the way is reported there."""
+    tp, value, key, meta = cls, data, "", {}
+    loc = error["loc"]
+    for part in (*loc, None):
+        if dataclasses.is_dataclass(tp):
+            if not isinstance(value, dict):
+                return f"{key or 'config'}: expected a table, got {value!r}"
+            fields = _fields(tp)
+            prefix = f"{key}." if key else ""
+            unknown = sorted(set(value) - set(fields))
+            if unknown:
+                return (f"{prefix}{unknown[0]}: unknown key (allowed in "
+                        f"{key or 'the top level'}: {', '.join(fields)})")
+            if part is None or part not in value:
+                break
+            tp, meta = fields[part]
+            value, key = value[part], prefix + part
+        elif typing.get_origin(tp) is tuple:
+            args = typing.get_args(tp)
+            many = args[-1] is Ellipsis
+            if not isinstance(value, (list, tuple)) or (not many and len(value) != len(args)):
+                return f"{key}: expected {_type_name(tp)}, got {value!r}"
+            if not isinstance(part, int) or part >= len(value):
+                break
+            tp = args[0] if many else args[part]
+            value, key = value[part], f"{key}[{part}]"
+        else:
+            break
+    kind = error["type"]
+    if tp is bool and kind == "bool_type":
+        return f"{key}: expected true or false, got {value!r}"
+    if tp is str and (kind == "string_type" or not isinstance(value, str)):
+        return f"{key}: expected a string, got {value!r}"
+    if tp is str and kind == "literal_error":
+        return f"{key}: {value!r} is not one of {list(meta['choices'])}"
+    if tp in (int, float) and kind in _NUMBER_ERRORS:
+        name = _type_name(tp)
+        return f"{key}: expected {'an' if name[0] in 'aeiou' else 'a'} {name}, got {value!r}"
+    if kind == "finite_number":
+        return f"{key}: must be a finite number, got {value!r}"
+    if kind in _RANGE_ERRORS:
+        allowed = " and ".join(f"{sym} {meta[name]}" for name, sym in
+                               (("ge", ">="), ("gt", ">"), ("le", "<="), ("lt", "<"))
+                               if meta.get(name) is not None)
+        return f"{key}: {value!r} is out of range (allowed: {allowed})"
+    return f"{key or 'config'}: {error['msg']}, got {value!r}"  # not expected: pydantic's words
+
+
+def _build(cls: type, data: dict) -> Any:
+    """Instantiate ``cls`` from ``data`` (a TOML table), checking every key with pydantic.
+
+    Raises:
+        ConfigError: the first problem (in reading order) as one line naming the dotted key.
+    """
+    try:
+        return _adapter(cls).validate_python(data)
+    except pydantic.ValidationError as e:
+        errors = e.errors(include_url=False, include_context=False, include_input=False)
+        first = min(errors, key=lambda err: _error_order(cls, err["loc"]))
+        raise ConfigError(_error_message(cls, first, data)) from None
 
 
 def _check_defaults(cfg: Any, prefix: str = "") -> None:
