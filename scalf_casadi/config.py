@@ -368,6 +368,15 @@ class SwingConfig:
     cp_dead_zone: tuple[float, float] = spec((0.5, 0.5), "dead zone (x, y) of the velocity error "
                                              "v - v_d (H) inside which the capture-point term is "
                                              "0, m/s", length=2, ge=0.0, le=5.0)
+    k_i: tuple[float, float] = spec((0.5, 0.5), "beyond the paper: integral gains (x, y) of "
+                                    "the velocity error v - v_d (H) added to eq. 10's landing "
+                                    "point, with controller.com.method = 'wrench' only (eq. 17 "
+                                    "is the paper's integral; 0: eq. 10 alone), 1", length=2,
+                                    ge=0.0, le=5.0)
+    i_limit: tuple[float, float] = spec((0.05, 0.05), "bound (x, y) of the integral's "
+                                        "landing-point offset, m", length=2, ge=0.0, le=0.2)
+    i_error_max: float = spec(0.2, "velocity error clip of the integral (a push does not wind "
+                              "it up), m/s", gt=0.0, le=2.0)
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,8 @@ from scalf_casadi.control.contact import contact_update, foot_clearance, late_sw
 from scalf_casadi.control.gait import strike_shift, trot_phase
 from scalf_casadi.control.mpc import MpcProblem, MpcSolver
 from scalf_casadi.control.stand import distribute_wrench, stand_wrench
-from scalf_casadi.control.swing import landing_point, swing_reference, virtual_model_force
+from scalf_casadi.control.swing import (landing_point, swing_reference, velocity_integral,
+                                        virtual_model_force)
 from scalf_casadi.conventions import GRAVITY, N_JOINTS, N_LEGS, TROT_PAIRS
 from scalf_casadi.estimation.attitude import (correct_attitude, predict_attitude,
                                               trunk_acceleration)
@@ -143,6 +144,10 @@ CTRL_PARAMS = Layout("controller_params", [
           "sooner"),
     Field("strike_swing_min", 1, "s", "shortest swing before it may be shortened"),
     Field("strike_remaining", 1, "s", "stance time left after the clock jumps ahead"),
+    # Velocity integral of the foothold (control/swing.py velocity_integral):
+    Field("k_i", 2, "1", "integral gains (x, y) of the velocity error in eq. 10's landing point"),
+    Field("i_limit", 2, "m", "bound of the integral's landing-point offset (x, y)"),
+    Field("i_error_max", 1, "m/s", "velocity error clip of the integral (pushes do not wind it)"),
 ])
 """Gains and robot constants of the tick (FMU parameters)."""
 
@@ -206,6 +211,8 @@ MEMORY = Layout("controller_memory", [
     # Issue 8, contact-aware stance (control/contact.py):
     Field("contact", N_LEGS, "1", "latched contact of the scheduled stance legs"),
     Field("gait_shift", 1, "s", "phase shift of the trot clock (strikes, control/gait.py)"),
+    # Velocity integral of the foothold (control/swing.py velocity_integral):
+    Field("v_int", 2, "m", "landing-point offset from the integrated velocity error, H"),
 ])
 """Everything the controller remembers from one tick to the next."""
 
@@ -286,7 +293,8 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         torque_offset_time=cfg.wrench.torque_offset_time, actuator_lag=cfg.wrench.actuator_lag,
         contact_aware=float(cfg.gait.contact_aware), contact_clearance=cfg.gait.contact_clearance,
         contact_timeout=cfg.gait.contact_timeout, strike_error=cfg.gait.strike_error,
-        strike_swing_min=cfg.gait.strike_swing_min, strike_remaining=cfg.gait.strike_remaining))
+        strike_swing_min=cfg.gait.strike_swing_min, strike_remaining=cfg.gait.strike_remaining,
+        k_i=cfg.swing.k_i, i_limit=cfg.swing.i_limit, i_error_max=cfg.swing.i_error_max))
 
 
 def wrench_estimator(cfg: ControllerConfig, robot: RobotDescription) -> WrenchEstimator:
@@ -401,6 +409,11 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     m_r_sel = ca.if_else(use_wrench, wr["m_r"], ce["m_r"])
     m_pyl_sel = ca.if_else(use_wrench, wr["m_pyl"], ce["m_pyl"])
     c_xy_H = (R_HB @ r_com_B)[0:2]
+    # The foothold's velocity integral runs with the wrench estimator only: the paper's eq. 17 is
+    # itself an integral of the lateral velocity error, and two integrators of one error would
+    # split the foothold offset between them and bias its c_y.
+    v_int = velocity_integral(M["v_int"], v_H[0:2] - v_d_H[0:2], gait.trotting * (1 - safe_stop),
+                              P["dt"], P["k_i"] * use_wrench, P["i_limit"], P["i_error_max"])
 
     # Swing legs: eq. 10 landing point, eq. 11 reference, VMC force -> torques.
     tau_free = ca.SX.zeros(N_JOINTS)
@@ -409,7 +422,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     new_swing = []
     for i in range(N_LEGS):
         hip_H = R_HB @ ca.DM(neutral_B[i])
-        land = landing_point(hip_H, v_H, v_d_H, est.w_W[2], cmd_v[2], period, P["k_v"], c_xy_H,
+        land = landing_point(hip_H, v_H, v_d_H, est.w_W[2], cmd_v[2], period, P["k_v"], c_xy_H + v_int,
                              P["k_cp"], P["cp_dead_zone"], P["height"])
         land_H.append(land)
         p_F_H = R_HB @ est.p_BF[i, :].T
@@ -488,7 +501,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
         att_carry=att_next.carry, q_prev=S["q"], dq_est=dq_diff,
         **{k: ce[k] for k in _ESTIMATOR_MEMORY}, wrench=wr["mem"], wrench_m_r=wr["m_r"],
         tau_cmd=M["tau_cmd"], tau_model=wr["tau_model"], tau_offset=wr["tau_offset"],
-        contact=contact, gait_shift=gait_shift))
+        contact=contact, gait_shift=gait_shift, v_int=v_int))
     aux = AUX.pack_sx(dict(tau_free=tau_free, force_map=force_map, stance=stance_out,
                            fallback=static_forces))
     estimate = ESTIMATE.pack_sx(dict(

@@ -52,6 +52,25 @@ def landing_point(hip_H, v_H, v_d_H, yaw_rate, yaw_rate_d, period, k_v, c_xy,
     return eq10 + k_cp * ca.sqrt(height / GRAVITY) * beyond
 
 
+def velocity_integral(v_int, err, on, dt, k_i, limit, error_max) -> ca.SX:
+    """Next landing-point offset (2,) from the integrated velocity error, H, m (beyond the paper).
+
+    Eq. 10 is proportional in the velocity error, so a trot that needs a constant foothold offset
+    (actuator lag, a CoM estimate a centimetre off: 1 cm of foothold is ~0.04 m/s at k_y =
+    0.25 s) keeps a steady velocity error. The paper's eq. 17 hides it by turning that error into
+    a CoM offset; an estimator that finds the true CoM (the wrench estimator) does not. This
+    integral takes the part of the foothold offset the CoM does not explain.
+
+    Args:
+        v_int: (2,) the offset so far, m. err: (2,) v - v_d in H, m/s. on: 1 while trotting
+        (0 holds the offset). dt: tick, s. k_i: (2,) gains, 1 (0: off, the paper's eq. 10).
+        limit: (2,) bound of the offset, m. error_max: clip of the error, m/s (a push's
+        velocity error does not wind the integral up; the capture-point term handles pushes).
+    """
+    step = k_i * ca.fmin(ca.fmax(err, -error_max), error_max) * dt * on
+    return ca.fmin(ca.fmax(v_int + step, -limit), limit)
+
+
 MIN_REMAINING_S = 0.05
 """Floor of the remaining swing time in eq. 11, s: near touchdown the recursion's gain
 1 / (T/2 - t) goes to infinity, and a landing point that still moves (it follows the measured

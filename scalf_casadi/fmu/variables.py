@@ -106,6 +106,8 @@ CTRL_RANGES: dict[str, Range] = {
     # Issue 8, contact-aware stance (controller.gait.contact_*; the config's bounds)
     "contact_aware": (0.0, 1.0), "contact_clearance": (1e-6, 0.2), "contact_timeout": (0.0, 0.3),
     "strike_error": (1e-6, 10.0), "strike_swing_min": (0.0, 0.5), "strike_remaining": (1e-6, 0.5),
+    # Velocity integral of the foothold (controller.swing.k_i, i_limit, i_error_max)
+    "k_i": (0.0, 5.0), "i_limit": (0.0, 0.2), "i_error_max": (1e-6, 2.0),
 }
 """Inclusive ranges of ``CTRL_PARAMS`` (strictly positive values get a small positive min)."""
 

@@ -37,3 +37,20 @@ def test_capture_point_term_beyond_the_dead_zone(vy):
     extra = 0.25 * np.sqrt(H / GRAVITY) * np.sign(vy) * (abs(vy) - 0.5)
     np.testing.assert_allclose(with_cp - base, [0.0, extra], atol=1e-12)
     assert np.sign(with_cp[1] - base[1]) == np.sign(vy)  # the foot steps towards the push
+
+
+def test_velocity_integral_integrates_clips_and_holds():
+    from scalf_casadi.control.swing import velocity_integral
+
+    def step(v_int, err, on=1.0, k_i=(0.5, 0.5), limit=(0.05, 0.05), err_max=0.2):
+        out = velocity_integral(ca.DM(v_int), ca.DM(err), on, 0.001, ca.DM(k_i), ca.DM(limit),
+                                err_max)
+        return np.asarray(ca.DM(out)).ravel()
+
+    np.testing.assert_allclose(step([0.0, 0.01], [0.1, -0.04]), [5e-5, 0.01 - 2e-5], atol=1e-15)
+    # a push's error is clipped at 0.2 m/s, the offset at its bound
+    np.testing.assert_allclose(step([0.0, 0.0], [3.0, -3.0]), [1e-4, -1e-4], atol=1e-15)
+    np.testing.assert_allclose(step([0.05, -0.05], [0.1, -0.1]), [0.05, -0.05], atol=1e-15)
+    # held while not trotting, and k_i = 0 is eq. 10 alone
+    np.testing.assert_allclose(step([0.02, 0.03], [0.1, 0.1], on=0.0), [0.02, 0.03], atol=1e-15)
+    np.testing.assert_allclose(step([0.0, 0.0], [0.1, 0.1], k_i=(0.0, 0.0)), [0.0, 0.0])
