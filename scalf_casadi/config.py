@@ -368,7 +368,7 @@ class SwingConfig:
     cp_dead_zone: tuple[float, float] = spec((0.5, 0.5), "dead zone (x, y) of the velocity error "
                                              "v - v_d (H) inside which the capture-point term is "
                                              "0, m/s", length=2, ge=0.0, le=5.0)
-    k_i: tuple[float, float] = spec((0.5, 0.5), "beyond the paper: integral gains (x, y) of "
+    k_i: tuple[float, float] = spec((0.0, 0.5), "beyond the paper: integral gains (x, y) of "
                                     "the velocity error v - v_d (H) added to eq. 10's landing "
                                     "point, with controller.com.method = 'wrench' only (eq. 17 "
                                     "is the paper's integral; 0: eq. 10 alone), 1", length=2,
