@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import tomllib
+import importlib.resources
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,9 +27,12 @@ import pydantic
 import tomli_w
 from typing_extensions import TypedDict  # pydantic needs this one before Python 3.12
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-SCENARIO_DIR = REPO_ROOT / "scenarios"
-MODEL_DIR = REPO_ROOT / "models"
+PACKAGE_DIR = Path(str(importlib.resources.files("scalf_casadi")))
+"""The installed package; the shipped scenarios, robot models and FMU sources are its data."""
+REPO_ROOT = PACKAGE_DIR.parent
+"""The folder holding the package: the source checkout (docs/, scripts/, tests/) when run from one."""
+SCENARIO_DIR = PACKAGE_DIR / "scenarios"
+MODEL_DIR = PACKAGE_DIR / "models"
 
 
 class ConfigError(ValueError):

@@ -40,7 +40,7 @@ import numpy as np
 
 from scalf_casadi.codegen.build import (BUILD_DIR, CASADI_DIR, CompilerNotFound, generate_c,
                                         solver_link_flags)
-from scalf_casadi.config import MODEL_DIR, REPO_ROOT, ControllerConfig, PlantConfig
+from scalf_casadi.config import MODEL_DIR, ControllerConfig, PlantConfig
 from scalf_casadi.conventions import ACTUATOR_NAMES, FOOT_NAMES
 from scalf_casadi.fmu.variables import (ACTUATORS, PLANT_PARAMS, VariableTable, controller_table,
                                         plant_params_vector, plant_table)
@@ -49,7 +49,7 @@ from scalf_casadi.layout import Field, Layout
 if TYPE_CHECKING:
     from scalf_casadi.kinematics.robot import RobotDescription
 
-FMU_SOURCES = REPO_ROOT / "fmu"
+FMU_SOURCES = Path(__file__).resolve().parent / "sources"
 """The hand-written C: ``common/`` (FMI glue), ``controller/model.c``, ``plant/model.c``."""
 
 PLATFORM_DIR = {2: "linux64", 3: "x86_64-linux"}
