@@ -1,4 +1,5 @@
-"""Command line: ``scalf list | run | bench | codegen | plot | reproduce | robustness | fmu | cosim``.
+"""Command line: ``scalf list | run | bench | codegen | plot | reproduce | sweep | robustness | fmu |
+cosim``.
 
 ``scalf list``
     The shipped scenarios (``scenarios/*.toml``) with their descriptions.
@@ -40,7 +41,15 @@
     figures, side by side with the paper's numbers; ``DIR`` defaults to ``results/reproduce``.
     ``--quick``: a few short cases, one seed (CI). The estimated cost is printed first. A run
     that fails is reported in the report; the command still exits 0 once the report is
-    written.
+    written. ``--duration-scale F`` multiplies every duration (and convergence horizon) by F (a
+    fast check of the whole path; the report says so).
+``scalf sweep GRID.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--quiet]``
+    Run a grid of config values of the user's own (``report/sweep.py``: ``scenario``,
+    ``[grid]`` of dotted keys with lists of values, optional ``[set]``, ``samples`` and
+    ``seed``) on Dask and write ``DIR/results.csv`` (one row per point: its keys, status,
+    error, every scalar metric), ``DIR/runs/<hash>/`` per run and ``DIR/plots/*.png``; ``DIR``
+    defaults to ``results/sweep-<GRID name>``. Runs already done in DIR are skipped; a run
+    that fails is an error row and the command still exits 0; a bad GRID.toml exits 2.
 
 Exit codes: 0 success; 1 the simulation failed (partial results are still written); 2 bad input
 (a configuration error, a malformed ``--set``, a missing file, an unwritable output folder),
@@ -458,13 +467,9 @@ def _seed_list(text: str) -> list[int]:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers must be at least 1, got {args.workers}")
-    if args.scheduler is not None and args.workers is not None:
-        raise UsageError("--workers and --scheduler exclude each other (the workers of an "
-                         "existing scheduler are its own)")
-    if args.scheduler is not None and not args.scheduler.strip():
-        raise UsageError("--scheduler needs an address such as tcp://127.0.0.1:8786")
+    _check_cluster_args(args)
+    if not args.duration_scale > 0:
+        raise UsageError(f"--duration-scale must be > 0, got {args.duration_scale}")
     out = _prepare_out_dir(Path(args.out))
     try:
         from scalf_casadi.report.reproduce import reproduce
@@ -473,13 +478,45 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     try:
         reproduce(out, workers=args.workers, scheduler=args.scheduler,
                   progress=not args.quiet, log=None if args.quiet else LOG.info,
-                  quick=args.quick, columns=tuple(args.columns), seeds=tuple(args.seeds))
+                  quick=args.quick, columns=tuple(args.columns), seeds=tuple(args.seeds),
+                  duration_scale=args.duration_scale)
     except KeyboardInterrupt:
         raise RunFailure("interrupted", code=130) from None
     except OSError as e:  # e.g. an unreachable scheduler
         raise RunFailure(f"reproduction failed: {_one_line(e)}") from None
     if args.quiet:
         print(f"wrote {out / 'report.md'}")
+    return 0
+
+
+def _check_cluster_args(args: argparse.Namespace) -> None:
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    if args.scheduler is not None and args.workers is not None:
+        raise UsageError("--workers and --scheduler exclude each other (the workers of an "
+                         "existing scheduler are its own)")
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise UsageError("--scheduler needs an address such as tcp://127.0.0.1:8786")
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    _check_cluster_args(args)
+    from scalf_casadi.report.sweep import load_sweep, sweep
+
+    spec = load_sweep(args.grid)  # a bad sweep file: ConfigError, exit 2, before any run
+    out = _prepare_out_dir(Path(args.out) if args.out else
+                           Path("results") / f"sweep-{Path(args.grid).stem}")
+    try:
+        res = sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
+                    progress=not args.quiet, log=None if args.quiet else LOG.info)
+    except KeyboardInterrupt:
+        raise RunFailure("interrupted (the runs done so far are kept in their folders)",
+                         code=130) from None
+    except OSError as e:  # e.g. an unreachable scheduler
+        raise RunFailure(f"sweep failed: {_one_line(e)}") from None
+    print(f"{res.csv_path}: {len(res.rows)} rows ({res.n_ok} ok, {res.n_fell} fell, "
+          f"{res.n_error} error), {len(res.plots)} plots in {out / 'plots'}/, "
+          f"{res.wall_time_s:.1f} s")
     return 0
 
 
@@ -595,8 +632,24 @@ def _parser() -> argparse.ArgumentParser:
                    "all)")
     s.add_argument("--seeds", type=_seed_list, default=list(SEEDS), metavar="N",
                    help="number of seeds of the noisy runs (default 5)")
+    s.add_argument("--duration-scale", type=float, default=1.0, metavar="F",
+                   help="multiply every duration and convergence horizon by F (default 1; a "
+                   "fast check of the whole path, not a reproduction)")
     s.add_argument("--quiet", action="store_true", help="no progress bar or status lines")
     s.set_defaults(func=_cmd_reproduce)
+
+    s = sub.add_parser("sweep", help="run a grid of config values (GRID.toml) on Dask: "
+                       "results.csv, per-run folders, a plot per metric")
+    s.add_argument("grid", metavar="GRID.toml", help="the sweep: scenario, [grid] of dotted "
+                   "keys with lists of values, optional [set], samples, seed (docs/user-guide.md)")
+    s.add_argument("--out", metavar="DIR", help="output folder (default results/sweep-<GRID "
+                   "name>); runs already done there are skipped")
+    s.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes of the local Dask cluster (default 2)")
+    s.add_argument("--scheduler", metavar="ADDRESS",
+                   help="address of an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    s.add_argument("--quiet", action="store_true", help="no progress bar or status lines")
+    s.set_defaults(func=_cmd_sweep)
 
     s = sub.add_parser("robustness", help="10-minute soak and seeded pendulum pushes (issue 5)")
     s.add_argument("--out", metavar="DIR", default="results/robustness",

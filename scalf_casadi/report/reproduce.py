@@ -14,7 +14,9 @@ full-rate vertical foot forces of a window. Nothing is pickled to disk. A task t
 recorded with its error and reported; the other tasks go on.
 
 The controller's generated C is compiled once into ``build/`` (keyed by a content hash); the
-parent process builds it before submitting (:func:`warm_up`), so the workers only load it.
+parent process builds it before submitting (:func:`warm_up`), so the workers only load it. The
+Dask client and the task loop are :mod:`~scalf_casadi.report.cluster`'s, shared with
+``scalf sweep``.
 """
 
 from __future__ import annotations
@@ -22,7 +24,6 @@ from __future__ import annotations
 import json
 import subprocess
 import time
-import traceback
 from pathlib import Path
 from typing import Any, Callable
 
@@ -30,6 +31,8 @@ import numpy as np
 
 from scalf_casadi.config import REPO_ROOT, ScenarioConfig
 from scalf_casadi.conventions import LEGS
+from scalf_casadi.report import cluster
+from scalf_casadi.report.cluster import DEFAULT_WORKERS
 from scalf_casadi.report.experiments import (
     COLUMNS,
     SEEDS,
@@ -56,7 +59,6 @@ first two columns; ``truth_p_W``: x, y)."""
 _TWO_COLUMNS = ("truth_rpy", "truth_v_H", "command", "truth_p_W")
 FORCE_LEGS = ("FR", "RL")
 """The legs of Fig. 12 (right front, left hind: one trot pair)."""
-DEFAULT_WORKERS = 2
 
 
 def extract(exp: Experiment, cfg: ScenarioConfig, log: Any, duration_scale: float = 1.0) -> dict:
@@ -155,32 +157,13 @@ def run_experiment(exp: Experiment, duration_scale: float = 1.0) -> dict:
     return {**base, **out, "wall_time_s": time.perf_counter() - t0}
 
 
-def _one_line(e: BaseException) -> str:
-    text = " ".join(str(e).split())
-    return f"{type(e).__name__}: {text}" if text else type(e).__name__
+_one_line = cluster.one_line
 
 
 def warm_up(exps: tuple[Experiment, ...], duration_scale: float = 1.0) -> list[str]:
-    """Build the controller of every distinct controller config once, in this process.
-
-    The generated C lands in ``build/<name>-<hash>/``; the workers then load it instead of
-    compiling concurrently. Returns the backends built (one per distinct config).
-    """
-    from scalf_casadi.control.controller import ControllerProblem
-    from scalf_casadi.sim.backends import build_controller
-
-    seen, built = set(), []
-    for exp in exps:
-        cfg = exp.config(duration_scale)
-        cc = cfg.controller
-        # What the generated functions depend on (the robot: the scene's robot MJCF; the
-        # estimator sources and the robot variant: one build per column at most).
-        key = (cc.mpc, cc.height, cc.backend, cc.estimator, cfg.robot, cfg.plant.scene)
-        if key in seen:
-            continue
-        seen.add(key)
-        built.append(build_controller(ControllerProblem.from_scenario(cfg)).backend)
-    return built
+    """Build the controller of every distinct controller config once, in this process
+    (:func:`~scalf_casadi.report.cluster.warm_up`). Returns the backends built."""
+    return cluster.warm_up(exp.config(duration_scale) for exp in exps)
 
 
 def _git_revision() -> str | None:
@@ -201,27 +184,12 @@ def run_all(exps: tuple[Experiment, ...], client: Any, duration_scale: float = 1
 
     The longest runs are submitted first so the workers finish together.
     """
-    from distributed import as_completed
-    from tqdm import tqdm
-
     order = sorted(exps, key=lambda e: -e.duration)
-    futures = {client.submit(run_experiment, e, duration_scale, key=f"scalf-{e.id}",
-                             pure=False): e for e in order}
-    results: dict[str, dict] = {}
-    bar = tqdm(total=len(futures), desc="reproduce", unit="run", disable=not progress)
-    try:
-        for fut in as_completed(futures):
-            exp = futures[fut]
-            try:
-                results[exp.id] = fut.result()
-            except Exception as e:  # noqa: BLE001 - a lost worker, an unpicklable result...
-                results[exp.id] = {"id": exp.id, "ok": False, "error": _one_line(e),
-                                   "wall_time_s": None, "traceback": traceback.format_exc()}
-            bar.update(1)
-            if not results[exp.id]["ok"]:
-                bar.write(f"{exp.id}: failed: {results[exp.id]['error']}")
-    finally:
-        bar.close()
+    results = cluster.run_tasks(client, run_experiment,
+                                [(e.id, (e, duration_scale)) for e in order], "reproduce",
+                                progress)
+    for rid, r in results.items():
+        r.setdefault("id", rid)
     return results
 
 
@@ -250,8 +218,6 @@ def reproduce(out_dir: Path | str, workers: int | None = None, scheduler: str | 
     Returns:
         The summary (also written to ``summary.json``).
     """
-    from distributed import Client, LocalCluster
-
     from scalf_casadi.report.writer import write_report
 
     if workers is not None and workers < 1:
@@ -271,24 +237,10 @@ def reproduce(out_dir: Path | str, workers: int | None = None, scheduler: str | 
     backends = warm_up(exps, duration_scale)
     say(f"controller built ({', '.join(sorted(set(backends)))}) in "
         f"{time.perf_counter() - wall0:.1f} s")
-    cluster = None
-    if scheduler:
-        client = Client(scheduler)
-        n_workers = len(client.scheduler_info().get("workers", {}))
-        where = f"scheduler {scheduler} ({n_workers} workers)"
-    else:
-        n_workers = workers or DEFAULT_WORKERS
-        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        client = Client(cluster)
-        where = f"LocalCluster of {n_workers} worker process(es), 1 thread each"
-    say(f"running on a {where}")
-    try:
-        results = run_all(exps, client, duration_scale, progress)
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    with cluster.dask_client(workers, scheduler) as info:
+        say(f"running on a {info.where}")
+        results = run_all(exps, info.client, duration_scale, progress)
+    where, n_workers = info.where, info.n_workers
     wall = time.perf_counter() - wall0
     run_info = {"wall0": wall0, "wall_time_s": wall, "simulation_wall_time_s": wall,
                 "cluster": where, "workers": n_workers,

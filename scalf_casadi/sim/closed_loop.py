@@ -29,7 +29,7 @@ import numpy as np
 from scalf_casadi.config import ScenarioConfig
 from scalf_casadi.plant.faults import inject_sensor_faults
 from scalf_casadi.sim.channels import LOOP, ROW
-from scalf_casadi.sim.command import CommandSchedule
+from scalf_casadi.sim.command import CommandSchedule, CommandSource
 from scalf_casadi.sim.exits import has_fallen
 from scalf_casadi.sim.log import RunLog
 
@@ -138,7 +138,8 @@ def run_loop(cfg: ScenarioConfig, plant: PlantBackend, controller: ControllerBac
              log: RunLog | None = None, observers: Sequence[Observer] = (),
              progress: str | None = None, checkpoint: Callable[[RunLog], None] | None = None,
              substeps: int | None = None, tick_s: float | None = None,
-             meta: dict | None = None) -> RunLog | None:
+             meta: dict | None = None,
+             command: Callable[[float], np.ndarray] | None = None) -> RunLog | None:
     """Run ``cfg.duration`` of closed loop (or until a fall, or an observer stops it).
 
     Args:
@@ -152,6 +153,10 @@ def run_loop(cfg: ScenarioConfig, plant: PlantBackend, controller: ControllerBac
         substeps: physics steps per tick (default :func:`substeps_of`).
         tick_s: the tick, s (default ``substeps * plant.timestep``).
         meta: without a log, the dict that receives what ``log.meta`` would (fell, reason...).
+        command: the operator's command source, ``command(t) -> (3,)`` [vx, vy, yaw_rate] in
+            H (m/s, m/s, rad/s) at the tick's start time ``t`` (s); default the scenario's
+            :class:`~scalf_casadi.sim.command.CommandSchedule` (``command.*``). See
+            :class:`~scalf_casadi.sim.command.CommandSource`.
 
     Returns:
         ``log`` (None without one).
@@ -169,7 +174,7 @@ def run_loop(cfg: ScenarioConfig, plant: PlantBackend, controller: ControllerBac
     qp_failures = sorted(cfg.faults.qp_failure_times)
     faults = cfg.faults
     faulty = faults.nan_burst_start >= 0 or faults.dropout_start >= 0
-    command_at = CommandSchedule(cfg)
+    command_at = CommandSchedule(cfg) if command is None else CommandSource(command)
     tick = Tick()
     bar = None
     if progress:

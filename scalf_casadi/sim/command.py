@@ -1,6 +1,10 @@
-"""The operator's command over a run: zero while standing, then ramped to the scenario's target."""
+"""The operator's command over a run: zero while standing, then ramped to the scenario's target
+(:class:`CommandSchedule`, from ``command.*``), or a function of the user's
+(:class:`CommandSource`, ``simulate(cfg, command=fn)``)."""
 
 from __future__ import annotations
+
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -52,3 +56,27 @@ class CommandSchedule:
         if t >= self.t_settled:
             return self._settled
         return applied_command(self.cfg, t)
+
+
+class CommandSource:
+    """A command of the user's own in the loop's place of :class:`CommandSchedule`.
+
+    Wraps ``fn(t) -> [vx, vy, yaw_rate]`` (t: the tick's start time, s; the command in the
+    heading frame H, m/s, m/s, rad/s; any sequence of 3 finite numbers): each call returns a new
+    float array (3,), so ``fn`` may reuse or modify its own buffer between calls.
+
+    Raises (on the call that returns it):
+        ValueError: ``fn`` returned something other than 3 finite numbers.
+    """
+
+    def __init__(self, fn: Callable[[float], Sequence[float] | np.ndarray]) -> None:
+        if not callable(fn):
+            raise TypeError(f"a command source must be callable as fn(t), got {fn!r}")
+        self.fn = fn
+
+    def __call__(self, t: float) -> np.ndarray:
+        out = np.array(self.fn(t), dtype=float)
+        if out.shape != (3,) or not np.all(np.isfinite(out)):
+            raise ValueError(f"the command source returned {out!r} at t = {t:.3f} s; expected "
+                             "3 finite numbers [vx, vy, yaw_rate] (m/s, m/s, rad/s)")
+        return out

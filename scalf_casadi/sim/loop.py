@@ -8,7 +8,9 @@ sensor frame only; ground truth goes to the log for metrics and plots.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+
+import numpy as np
 
 from scalf_casadi.config import ScenarioConfig
 from scalf_casadi.plant.scalf3 import Scalf3Plant
@@ -24,7 +26,8 @@ __all__ = ["CHECKPOINT_S", "FALL_HEIGHT_M", "FALL_TILT_RAD", "SimulationError",
 
 def simulate(cfg: ScenarioConfig, progress: bool = False,
              checkpoint: Callable[[RunLog], None] | None = None,
-             observer: Callable[[Scalf3Plant], None] | None = None) -> RunLog:
+             observer: Callable[[Scalf3Plant], None] | None = None,
+             command: Callable[[float], Sequence[float] | np.ndarray] | None = None) -> RunLog:
     """Run one scenario and return its log (``log.meta['fell']`` tells whether it fell).
 
     The Python plant and controller (:func:`~scalf_casadi.sim.backends.python_backends`) in the
@@ -37,6 +40,10 @@ def simulate(cfg: ScenarioConfig, progress: bool = False,
             :meth:`~scalf_casadi.sim.log.LogStream.write`).
         observer: called with the plant after every tick; it may only read the plant (e.g. the
             video's :class:`~scalf_casadi.sim.video.FrameRecorder`).
+        command: the operator's command of the user's own, ``command(t) -> [vx, vy,
+            yaw_rate]`` (t: s; m/s, m/s, rad/s in the heading frame H), in place of the
+            scenario's ``command.*`` schedule (:class:`~scalf_casadi.sim.command.CommandSource`).
+            The log's ``command`` channel and the tracking metrics follow what it returned.
 
     Raises:
         SimulationError: on an unexpected exception, carrying the partial log.
@@ -53,4 +60,4 @@ def simulate(cfg: ScenarioConfig, progress: bool = False,
         observers.append(watch)
     return run_loop(cfg, plant, controller, log, observers,
                     progress=cfg.name if progress else None, checkpoint=checkpoint,
-                    substeps=substeps)
+                    substeps=substeps, command=command)
