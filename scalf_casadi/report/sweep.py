@@ -24,8 +24,9 @@ on. The rest run on Dask (:mod:`~scalf_casadi.report.cluster`, the machinery of
 ``scalf reproduce``: a local cluster of ``workers`` processes or an existing ``scheduler``).
 
 Each run is keyed by a hash of its resolved config (:func:`run_id`) and keeps its folder
-``DIR/runs/<id>/``: ``config.toml``, ``metrics.json`` (written last, atomically: the run is
-done), ``log.npz`` (with ``keep_logs``) or ``error.txt``. Re-running the sweep into the same
+``DIR/runs/<id>/``: ``config.toml``, ``run.json`` (ok, error, the worker ``host:pid`` that ran
+it, its wall time), ``metrics.json`` (written last, atomically: the run is done), ``log.npz``
+(with ``keep_logs``) or ``error.txt``. Re-running the sweep into the same
 ``DIR`` skips every run whose ``metrics.json`` is there, and retries the failed ones. The results:
 ``DIR/results.csv`` (one row per grid point: ``point``, ``run``, ``status`` ok / fell / error,
 ``error``, the swept keys, then every scalar of ``metrics.json`` flattened with dotted names,
@@ -49,6 +50,7 @@ import json
 import math
 import os
 import random
+import socket
 import tempfile
 import time
 import tomllib
@@ -293,14 +295,16 @@ def run_point(cfg: ScenarioConfig, keep_log: bool = False) -> dict:
     Returns:
         ``ok`` (False: the simulation raised), ``error`` (one line, or None), ``metrics``
         (``compute_metrics`` with NaN as None; also of the partial log of a run that raised,
-        or None), ``log_npz`` (the log file's bytes with ``keep_log``, else None) and
-        ``wall_time_s`` (the task's, s).
+        or None), ``log_npz`` (the log file's bytes with ``keep_log``, else None),
+        ``wall_time_s`` (the task's, s) and ``worker`` (``host:pid`` of the process that ran
+        it).
     """
     from scalf_casadi.sim.loop import SimulationError, simulate
     from scalf_casadi.sim.metrics import compute_metrics, nan_to_none
 
     t0 = time.perf_counter()
-    out: dict[str, Any] = {"ok": True, "error": None, "metrics": None, "log_npz": None}
+    out: dict[str, Any] = {"ok": True, "error": None, "metrics": None, "log_npz": None,
+                           "worker": f"{socket.gethostname()}:{os.getpid()}"}
     log = None
     try:
         log = simulate(cfg, progress=False)
@@ -571,6 +575,9 @@ def sweep(spec: SweepSpec | str | Path, out_dir: Path | str, workers: int | None
 
         def keep(rid: str, result: dict) -> None:
             folder = runs_dir / rid
+            _write_atomic(folder / "run.json", json.dumps(
+                {k: result.get(k) for k in ("ok", "error", "worker", "wall_time_s")},
+                indent=2) + "\n")
             if result.get("log_npz"):
                 (folder / "log.npz").write_bytes(result["log_npz"])
             if result.get("ok") and result.get("metrics") is not None:
