@@ -173,29 +173,21 @@ def sweep_from_dict(data: Mapping[str, Any], source: str = "<sweep>",
         raise err(f"scenario: needs a scenario name or TOML path (a string), got {scenario!r}")
     if base_dir is not None and (base_dir / scenario).is_file():
         scenario = str(base_dir / scenario)
-    known = config_keys()
     grid_table = data.get("grid")
     if not isinstance(grid_table, dict) or not grid_table:
         raise err("grid: needs a table [grid] of dotted config keys, each with a list of "
                   "values, e.g. \"controller.mpc.horizon\" = [8, 10]")
     grid = []
     for key, values in _flatten_table(grid_table):
-        _check_key(key, f"{source}: [grid]", known)
-        if not isinstance(values, list) or not values:
+        if not isinstance(values, list):
             raise err(f"[grid] {key}: needs a non-empty list of values, got {values!r}")
         grid.append((key, tuple(values)))
     set_table = data.get("set", {})
     if not isinstance(set_table, dict):
         raise err(f"set: needs a table [set] of dotted config keys and values, got "
                   f"{set_table!r}")
-    fixed = _flatten_table(set_table)
-    for key, _ in fixed:
-        _check_key(key, f"{source}: [set]", known)
-        if key in dict(grid):
-            raise err(f"[set] {key}: is also a [grid] key (give it in one of them)")
     samples = data.get("samples")
-    if samples is not None and (isinstance(samples, bool) or not isinstance(samples, int)
-                                or samples < 1):
+    if samples is not None and (isinstance(samples, bool) or not isinstance(samples, int)):
         raise err(f"samples: needs a whole number >= 1, got {samples!r}")
     seed = data.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int):
@@ -207,11 +199,40 @@ def sweep_from_dict(data: Mapping[str, Any], source: str = "<sweep>",
     if plots is not None and (not isinstance(plots, list)
                               or not all(isinstance(p, str) for p in plots)):
         raise err(f"plots: needs a list of metric names (strings), got {plots!r}")
-    spec = SweepSpec(scenario=scenario, grid=tuple(grid), fixed=tuple(fixed), samples=samples,
-                     seed=seed, keep_logs=keep_logs,
-                     plots=tuple(plots) if plots is not None else None, source=source)
-    if samples is not None and samples > spec.size:
-        raise err(f"samples: {samples} is more than the grid's {spec.size} points")
+    return check_sweep(SweepSpec(
+        scenario=scenario, grid=tuple(grid), fixed=tuple(_flatten_table(set_table)),
+        samples=samples, seed=seed, keep_logs=keep_logs,
+        plots=tuple(plots) if plots is not None else None, source=source))
+
+
+def check_sweep(spec: SweepSpec) -> SweepSpec:
+    """Check a sweep built in Python as :func:`sweep_from_dict` checks a file: every key is a
+    config key, no key is both fixed and swept, no list is empty, ``samples`` fits the grid and
+    the scenario accepts the fixed overrides. Returns ``spec``.
+
+    Raises:
+        ConfigError: naming the key.
+    """
+    def err(msg: str) -> ConfigError:
+        return ConfigError(f"{spec.source}: {msg}")
+
+    known = config_keys()
+    if not spec.grid:
+        raise err("grid: needs at least one key with a list of values")
+    for key, values in spec.grid:
+        _check_key(key, f"{spec.source}: [grid]", known)
+        if not isinstance(values, (list, tuple)) or not values:
+            raise err(f"[grid] {key}: needs a non-empty list of values, got {values!r}")
+    if len(set(spec.keys)) != len(spec.keys):
+        raise err("[grid]: a key is given twice")
+    for key, _ in spec.fixed:
+        _check_key(key, f"{spec.source}: [set]", known)
+        if key in spec.keys:
+            raise err(f"[set] {key}: is also a [grid] key (give it in one of them)")
+    if spec.samples is not None and spec.samples < 1:
+        raise err(f"samples: needs a whole number >= 1, got {spec.samples!r}")
+    if spec.samples is not None and spec.samples > spec.size:
+        raise err(f"samples: {spec.samples} is more than the grid's {spec.size} points")
     try:
         load_scenario(spec.scenario, [override_text(k, v) for k, v in spec.fixed])
     except ConfigError as e:
@@ -524,8 +545,7 @@ def sweep(spec: SweepSpec | str | Path, out_dir: Path | str, workers: int | None
     """
     wall0 = time.perf_counter()
     say = log or (lambda _msg: None)
-    if not isinstance(spec, SweepSpec):
-        spec = load_sweep(spec)
+    spec = check_sweep(spec) if isinstance(spec, SweepSpec) else load_sweep(spec)
     out_dir = Path(out_dir)
     runs_dir = out_dir / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)

@@ -148,3 +148,10 @@ def test_a_small_sweep_writes_rows_folders_plots_and_skips_on_rerun(tmp_path):
     again = sweep(spec, tmp_path, workers=1, progress=False, log=None)
     assert again.n_simulated == 0 and again.n_skipped == 3 - len(bad) and again.where is None
     assert [r["run"] for r in again.rows] == [r["run"] for r in rows]
+
+
+def test_a_sweep_built_in_python_is_checked_like_a_file(tmp_path):
+    spec = SweepSpec(scenario="trot-in-place", grid=(("payload.mas", (0.0,)),), source="mine")
+    with pytest.raises(ConfigError, match=r"mine: \[grid\] payload.mas: no such config key"):
+        sweep(spec, tmp_path, progress=False, log=None)
+    assert not (tmp_path / "results.csv").exists()
