@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+from pathlib import Path
 
 import pytest
 from numpy.testing import assert_allclose
@@ -89,6 +90,14 @@ def test_the_cli_reports_a_bad_sweep_file_on_one_line_with_exit_2(tmp_path, caps
     assert cli.main(["sweep", str(tmp_path / "missing.toml")]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()  # nothing ran
+
+
+def test_the_example_sweep_file_is_valid():
+    import scalf_casadi
+
+    spec = load_sweep(Path(scalf_casadi.__file__).resolve().parent.parent / "examples" /
+                      "grid.toml")
+    assert spec.keys == ("controller.mpc.horizon", "plant.friction") and spec.size == 6
 
 
 def test_a_relative_scenario_path_is_read_beside_the_sweep_file(tmp_path):
