@@ -340,7 +340,7 @@ def _plant_recipe(cfg: PlantConfig) -> _Recipe:
         identifier=table.identifier, table=table, model_dir="plant",
         config_extra="\n".join(extra),
         include_dirs=(mj / "include",),
-        link=("-L{bindir}", f"-l:{lib.name}", "-Wl,-rpath,$ORIGIN", "-lm"),
+        link=("-L{bindir}", f"-l:{lib.name}", "-Wl,-rpath,$ORIGIN", "-lm", "-ldl"),
         binaries={lib.name: lib}, resources=resources,
         libraries_doc=(("mujoco", f"MuJoCo (Apache-2.0) {lib.name} and headers of the mujoco "
                         "wheel; the binary is shipped next to the FMU's"),),

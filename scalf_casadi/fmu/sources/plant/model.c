@@ -10,8 +10,11 @@
  * MuJoCo errors (which by default exit the process) are caught with a handler installed only
  * around MuJoCo calls and reported as FMI errors; an unstable step (bad qacc) is an error too.
  */
+#define _GNU_SOURCE  /* dladdr */
 #define PLANT_TABLES
 #include "model.h"
+
+#include <dlfcn.h>
 
 #include <math.h>
 #include <setjmp.h>
@@ -75,11 +78,24 @@ static int lookup(ModelInstance* inst, const mjModel* m, int type, const char* k
     return id;
 }
 
+/* ---- libmujoco stays resident once loaded ----
+ * Each load of libmujoco takes a thread-local key (its bundled libc++'s __thread_specific_ptr)
+ * that no unload gives back; a host that loads and frees this FMU ~1,020 times in one process
+ * (FMPy's simulate_fmu unloads the binary after every run) runs out of keys and aborts. The
+ * FMU's own binary still unloads, but libmujoco is marked RTLD_NODELETE: every later load of
+ * the FMU, from any folder, binds to this copy through its soname. */
+static void keep_mujoco_resident(void) {
+    Dl_info info;
+    if (dladdr((void*)&mj_version, &info) && info.dli_fname)
+        dlopen(info.dli_fname, RTLD_LAZY | RTLD_NOLOAD | RTLD_NODELETE); /* handle kept */
+}
+
 ModelStatus model_instantiate(ModelInstance* inst) {
     Plant* p;
     char path[4096], err[1024] = "";
     int i, bad = 0, root;
     mjModel* m;
+    keep_mujoco_resident();
     if (!inst->resource_dir) {
         log_error(inst, "no resource location given: the MJCF scene cannot be found");
         return MODEL_ERROR;
