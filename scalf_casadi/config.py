@@ -30,9 +30,21 @@ from typing_extensions import TypedDict  # pydantic needs this one before Python
 PACKAGE_DIR = Path(str(importlib.resources.files("scalf_casadi")))
 """The installed package; the shipped scenarios, robot models and FMU sources are its data."""
 REPO_ROOT = PACKAGE_DIR.parent
-"""The folder holding the package: the source checkout (docs/, scripts/, tests/) when run from one."""
+"""The folder holding the package: the source checkout (docs/, scripts/, tests/) when run from one
+(see :func:`is_source_checkout`); ``site-packages`` when installed from a wheel."""
 SCENARIO_DIR = PACKAGE_DIR / "scenarios"
 MODEL_DIR = PACKAGE_DIR / "models"
+
+
+@functools.cache
+def is_source_checkout() -> bool:
+    """True when the package runs from a source checkout (editable install or ``PYTHONPATH``):
+    :data:`REPO_ROOT` holds this project's ``pyproject.toml``. False for an installed wheel."""
+    try:
+        meta = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())
+    except (OSError, ValueError):
+        return False
+    return meta.get("project", {}).get("name") == "scalf_casadi"
 
 
 class ConfigError(ValueError):

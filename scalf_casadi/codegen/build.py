@@ -1,4 +1,8 @@
-"""CasADi functions -> C -> shared library in ``build/<name>-<hash>/``, reused while the hash holds.
+"""CasADi functions -> C -> shared library in ``<build>/<name>-<hash>/``, reused while the hash
+holds.
+
+``<build>`` is :data:`BUILD_DIR` (:func:`default_build_dir`: ``$SCALF_BUILD_DIR``, else ``build/``
+of a writable source checkout, else the user cache folder).
 
 The hash covers everything that shapes the binary: the generated C text, the compiler, its flags
 and the CasADi version. A folder holds the C source and header, the library and a
@@ -24,11 +28,37 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from scalf_casadi.config import REPO_ROOT
+from scalf_casadi.config import REPO_ROOT, is_source_checkout
 from scalf_casadi.control.mpc import FAST_QP_INCLUDES, FAST_QP_NAME
 
-BUILD_DIR = Path(os.environ.get("SCALF_BUILD_DIR", REPO_ROOT / "build"))
-"""Root of every generated artefact (ignored by git); ``SCALF_BUILD_DIR`` overrides it."""
+CACHE_APP_NAME = "scalf_casadi"
+"""Name of the user cache folder (``platformdirs.user_cache_path``) of an installed package."""
+
+
+def default_build_dir() -> Path:
+    """Root of every generated artefact (C, shared objects, FMUs, ``scalf codegen`` folders).
+
+    In this order: ``$SCALF_BUILD_DIR`` if set; ``REPO_ROOT/build`` (ignored by git) when running
+    from a source checkout whose ``build/`` can be written (or created); otherwise the user
+    cache folder (``platformdirs``: ``$XDG_CACHE_HOME/scalf_casadi``, by default
+    ``~/.cache/scalf_casadi`` on Linux), which is where an installed wheel builds. Generated
+    files are never written into the package folder.
+    """
+    env = os.environ.get("SCALF_BUILD_DIR")
+    if env:
+        return Path(env).expanduser()
+    if is_source_checkout():
+        local = REPO_ROOT / "build"
+        probe = local if local.exists() else REPO_ROOT
+        if os.access(probe, os.W_OK | os.X_OK):
+            return local
+    import platformdirs
+
+    return platformdirs.user_cache_path(CACHE_APP_NAME)
+
+
+BUILD_DIR = default_build_dir()
+"""The build folder of this process (:func:`default_build_dir`, decided at import)."""
 
 CASADI_DIR = Path(ca.__file__).resolve().parent
 

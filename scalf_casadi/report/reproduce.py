@@ -28,7 +28,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from scalf_casadi.config import REPO_ROOT, ScenarioConfig
+from scalf_casadi.config import REPO_ROOT, ScenarioConfig, is_source_checkout
 from scalf_casadi.conventions import LEGS
 from scalf_casadi.report.experiments import (
     COLUMNS,
@@ -184,6 +184,10 @@ def warm_up(exps: tuple[Experiment, ...], duration_scale: float = 1.0) -> list[s
 
 
 def _git_revision() -> str | None:
+    """The source checkout's git revision; None (reported as "unknown") for an installed package
+    (whose folder may sit inside some other repository) or without git."""
+    if not is_source_checkout():
+        return None
     try:
         rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO_ROOT, text=True,
                              capture_output=True, timeout=10, check=True).stdout.strip()
