@@ -2,7 +2,7 @@
 
 PYTHON ?= python
 
-.PHONY: bootstrap run test reproduce report
+.PHONY: bootstrap run test reproduce report wheel
 
 bootstrap:
 	$(PYTHON) -m pip install -e ".[test]"
@@ -20,3 +20,9 @@ reproduce: bootstrap
 # Regenerate the committed report docs/results/ (report.md + PNGs + summary.json).
 report: bootstrap
 	scripts/regenerate_report.sh
+
+# The wheel: dist/scalf_casadi-<version>-py3-none-any.whl (`pip install dist/*.whl` anywhere).
+# setuptools stages into build/lib and would ship files deleted since: start from a clean stage.
+wheel:
+	rm -rf build/lib build/bdist.* build/scalf_casadi.egg-info
+	$(PYTHON) -m pip wheel . --no-deps -w dist

@@ -87,6 +87,15 @@ def test_the_checkout_is_recognised_by_its_pyproject(monkeypatch, tmp_path):
         config.is_source_checkout.cache_clear()
 
 
+def test_an_installed_package_reports_no_git_revision(monkeypatch):
+    """Installed, the package folder may sit inside some other repository: no revision is read
+    (the report then says "unknown"); from the checkout it is the checkout's."""
+    from scalf_casadi.report import reproduce
+
+    monkeypatch.setattr(reproduce, "is_source_checkout", lambda: False)
+    assert reproduce._git_revision() is None
+
+
 # ------------------------------------------------------------------------------------------
 # The wheel, installed into a fresh environment
 
