@@ -81,7 +81,8 @@ def _mapped(identifier: str) -> str:
     """How many distinct libmujoco and FMU binary files the process maps now, and its RSS."""
     try:
         with open("/proc/self/maps") as f:
-            files = {line.split(maxsplit=5)[-1].strip() for line in f if "/" in line}
+            files = {line.split(maxsplit=5)[-1].strip().removesuffix(" (deleted)")
+                     for line in f if "/" in line}
         with open("/proc/self/status") as f:
             rss = next(line.split(":")[1].strip() for line in f if line.startswith("VmRSS"))
     except OSError:
