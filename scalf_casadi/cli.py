@@ -564,8 +564,9 @@ def _parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("codegen", help="export the MPC step and the controller as a "
                        "self-contained C folder, build and check it")
-    s.add_argument("--out", metavar="DIR", help="output folder (default codegen-<hash>/ in the build "
-                   "folder: $SCALF_BUILD_DIR, build/ of a source checkout or the user cache)")
+    s.add_argument("--out", metavar="DIR", help="output folder (default codegen-<hash>/ in the "
+                   "build folder: $SCALF_BUILD_DIR, build/ of a source checkout or the user "
+                   "cache)")
     s.add_argument("--scenario", default=CODEGEN_SCENARIO, metavar="NAME",
                    help=f"scenario the example input is recorded from (default "
                    f"{CODEGEN_SCENARIO})")

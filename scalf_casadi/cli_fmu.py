@@ -33,9 +33,9 @@ def add_commands(sub: Any, set_help: str) -> None:
                        "co-simulation)")
     s.add_argument("which", choices=["controller", "plant"], help="which FMU")
     s.add_argument("--fmi", type=int, choices=[2, 3], default=2, help="FMI version (default 2)")
-    s.add_argument("--out", metavar="DIR", help="copy the .fmu into DIR (it is built in fmu-<hash>/ "
-                   "of the build folder: $SCALF_BUILD_DIR, build/ of a source checkout or the "
-                   "user cache)")
+    s.add_argument("--out", metavar="DIR", help="copy the .fmu into DIR (it is built in "
+                   "fmu-<hash>/ of the build folder: $SCALF_BUILD_DIR, build/ of a source "
+                   "checkout or the user cache)")
     s.add_argument("--scenario", metavar="NAME", help="take the parameter start values from "
                    "this scenario (default: the default config)")
     s.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
