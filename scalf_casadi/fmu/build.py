@@ -40,10 +40,11 @@ import numpy as np
 
 from scalf_casadi.codegen.build import (BUILD_DIR, CASADI_DIR, CompilerNotFound, generate_c,
                                         solver_link_flags)
-from scalf_casadi.config import MODEL_DIR, ControllerConfig, PlantConfig
-from scalf_casadi.conventions import ACTUATOR_NAMES, FOOT_NAMES
-from scalf_casadi.fmu.variables import (ACTUATORS, PLANT_PARAMS, VariableTable, controller_table,
-                                        plant_params_vector, plant_table)
+from scalf_casadi.config import (MODEL_DIR, PAYLOAD_RAMP_S, ControllerConfig, PlantConfig,
+                                 ScenarioConfig)
+from scalf_casadi.conventions import ACTUATOR_NAMES, FOOT_NAMES, JOINT_NAMES
+from scalf_casadi.fmu.variables import (ACTUATORS, MAX_IMPACTS, VariableTable, controller_table,
+                                        plant_parameters, plant_table)
 from scalf_casadi.layout import Field, Layout
 
 if TYPE_CHECKING:
@@ -145,23 +146,22 @@ def build_controller_fmu(cfg: ControllerConfig, fmi_version: int = 2,
                   opt_level or default_opt())
 
 
-def build_plant_fmu(cfg: PlantConfig, fmi_version: int = 2, out_dir: Path | None = None,
-                    opt_level: str | None = None) -> FmuBuild:
-    """Build (or reuse) the plant FMU (parameter start values from ``cfg``).
+def build_plant_fmu(cfg: PlantConfig | ScenarioConfig, fmi_version: int = 2,
+                    out_dir: Path | None = None, opt_level: str | None = None) -> FmuBuild:
+    """Build (or reuse) the plant FMU of a scenario (parameter start values from it).
 
-    Raises:
-        ValueError: ``cfg`` asks for actuator dynamics, joint friction or sensor errors
-            (``plant.actuators`` / ``plant.sensors``): the plant FMU is the ideal plant only.
+    Args:
+        cfg: the scenario: its model (the scene plus the payload, moving-load and pendulum
+            bodies it needs, assembled by ``plant.disturbances.build_model``) is compiled into
+            the FMU, every value (masses, times, waypoints, noise, actuation and sensing) is a
+            parameter starting at the scenario's. A ``PlantConfig`` alone is the undisturbed
+            plant of that section.
+        fmi_version: 2 or 3.
+        out_dir: also copy the ``.fmu`` there.
+        opt_level: compiler optimisation (default :func:`default_opt`).
     """
-    from scalf_casadi.plant.actuators import has_dynamics
-    from scalf_casadi.plant.sensing import has_errors
-
-    a = cfg.actuators
-    if has_dynamics(a) or a.coulomb_friction > 0 or a.viscous_friction > 0 or has_errors(
-            cfg.sensors):
-        raise ValueError("the plant FMU models the ideal plant only; plant.realism = "
-                         "'realistic' and the plant.actuators / plant.sensors keys are not "
-                         "implemented in it (run the Python loop, scalf run)")
+    if isinstance(cfg, PlantConfig):
+        cfg = dataclasses.replace(ScenarioConfig(), plant=cfg)
     return _build(_plant_recipe(cfg), fmi_version, out_dir, opt_level or default_opt())
 
 
@@ -289,17 +289,47 @@ def mujoco_dir() -> Path:
     return Path(list(spec.submodule_search_locations)[0])
 
 
-def _plant_recipe(cfg: PlantConfig) -> _Recipe:
+MODEL_FILE = "model.mjb"
+"""The plant FMU's compiled MuJoCo model, under ``resources/``."""
+
+
+def plant_model_bytes(cfg: ScenarioConfig) -> bytes:
+    """The compiled MuJoCo model of the scenario's plant as MJB bytes: the scene with the
+    bodies its disturbances need (``plant.disturbances.build_model``, what ``scalf run``
+    compiles), before any parameter is applied (the FMU applies them as the Python plant)."""
+    import mujoco
+
+    from scalf_casadi.plant.disturbances import Disturbances, build_model
+    from scalf_casadi.plant.scalf3 import scene_path
+
+    model = build_model(scene_path(cfg.plant.scene), Disturbances.from_scenario(cfg))
+    buf = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
+    mujoco.mj_saveModel(model, None, buf)
+    return buf.tobytes()
+
+
+def _plant_recipe(cfg: ScenarioConfig) -> _Recipe:
+    from scalf_casadi.plant import actuators, moving_load, payload, pendulum
     from scalf_casadi.plant.scalf3 import SENSOR_BLOCKS
     from scalf_casadi.signals import SENSORS
 
-    table = plant_table(plant_params_vector(cfg))
-    scene = Path(cfg.scene) if Path(cfg.scene).is_absolute() else MODEL_DIR / cfg.scene
+    table = plant_table(plant_parameters(cfg))
+    scene = Path(cfg.plant.scene) if Path(cfg.plant.scene).is_absolute() \
+        else MODEL_DIR / cfg.plant.scene
     if not scene.is_file():
         raise FileNotFoundError(f"MJCF scene {scene} does not exist")
     model_folder = scene.parent
     resources = {f"{model_folder.name}/{p.name}": p for p in sorted(model_folder.iterdir())
                  if p.is_file() and p.suffix in (".xml", ".md", ".png", ".obj", ".stl")}
+    mjb = plant_model_bytes(cfg)
+    models = BUILD_DIR / "fmu-models"
+    models.mkdir(parents=True, exist_ok=True)
+    mjb_path = models / f"{hashlib.sha256(mjb).hexdigest()[:16]}.mjb"
+    if not mjb_path.is_file():
+        tmp = mjb_path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_bytes(mjb)
+        os.replace(tmp, mjb_path)
+    resources[MODEL_FILE] = mjb_path
     mj = mujoco_dir()
     libs = sorted(mj.glob("libmujoco.so*"))
     if not libs:
@@ -320,12 +350,32 @@ def _plant_recipe(cfg: PlantConfig) -> _Recipe:
 
     extra = [
         "/* plant: the scene and the MuJoCo names (conventions.py, plant/scalf3.py) */",
-        f'#define SCENE_FILE "{model_folder.name}/{scene.name}"',
+        f'#define MODEL_FILE "{MODEL_FILE}"  /* compiled from {model_folder.name}/{scene.name} */',
         '#define TRUNK_BODY "trunk"', '#define TRUNK_GEOM "trunk"', '#define FLOOR_GEOM "floor"',
         '#define ROOT_JOINT "root"', '#define HOME_KEY "home"',
         f"#define N_FEET {len(FOOT_NAMES)}",
+        "/* the disturbances' constants (plant/payload.py, moving_load.py, pendulum.py,",
+        " * actuators.py) */",
+        f"#define MAX_IMPACTS {MAX_IMPACTS}",
+        f'#define PAYLOAD_BODY "{payload.BODY}"',
+        f"#define PAYLOAD_RAMP_S {_c_num(PAYLOAD_RAMP_S)}",
+        f"#define PAYLOAD_CUBE_SIDE_M {_c_num(payload.CUBE_SIDE_M)}",
+        f'#define MOVING_LOAD_BODY "{moving_load.BODY}"',
+        f"#define MOVING_LOAD_KP {_c_num(moving_load.KP)}",
+        f"#define MOVING_LOAD_CUBE_SIDE_M {_c_num(moving_load.CUBE_SIDE_M)}",
+        f"#define PENDULUM_BOB_RADIUS_M {_c_num(pendulum.BOB_RADIUS_M)}",
+        f"#define PENDULUM_OVERLAP_M {_c_num(pendulum.OVERLAP_M)}",
+        f"#define PENDULUM_REMOVE_AFTER_S {_c_num(pendulum.REMOVE_AFTER_S)}",
+        f"#define PENDULUM_MISS_AFTER_S {_c_num(pendulum.MISS_AFTER_S)}",
+        f"#define PENDULUM_PARK_M {_c_num(pendulum.PARK_M)}",
+        f"#define PENDULUM_K_HALF {pendulum.K_HALF!r}",
+        f"#define FRICTION_SOLREF_STEPS {_c_num(actuators.FRICTION_SOLREF_STEPS)}",
         "#ifdef PLANT_TABLES  /* model.c only */",
         f"static const char* const FOOT_GEOMS[N_FEET] = {{{', '.join(map(q, FOOT_NAMES))}}};",
+        "static const char* const JOINT_NAMES[N_ACTUATORS] = {",
+        *_c_rows(list(map(q, JOINT_NAMES)), per_line=6), "};",
+        "static const char* const MOVING_LOAD_JOINTS[2] = {"
+        + ", ".join(map(q, moving_load.JOINTS)) + "};",
         "static const char* const ACTUATOR_NAMES[N_ACTUATORS] = {",
         *_c_rows(list(map(q, ACTUATOR_NAMES)), per_line=6), "};",
         "/* MuJoCo sensor and component of each scalar of the SENSORS block */",
@@ -335,7 +385,7 @@ def _plant_recipe(cfg: PlantConfig) -> _Recipe:
         *_c_rows([str(c) for c in comps], per_line=16), "};",
         "#endif",
     ]
-    assert ACTUATORS.size == len(ACTUATOR_NAMES) and PLANT_PARAMS.size == 6
+    assert ACTUATORS.size == len(ACTUATOR_NAMES) == len(JOINT_NAMES)
     return _Recipe(
         identifier=table.identifier, table=table, model_dir="plant",
         config_extra="\n".join(extra),

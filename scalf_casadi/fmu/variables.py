@@ -50,8 +50,86 @@ PLANT_PARAMS = Layout("plant_params", [
     Field("trunk_mass", 1, "kg", "trunk mass"),
     Field("friction", 1, "1", "foot-floor sliding friction coefficient"),
     Field("timestep", 1, "s", "physics step (doStep takes whole multiples of it)"),
+    # Issue 12: the scenario's seed and whose CoM the truth output is
+    Field("seed", 1, "", "seed of the plant's random draws (sensor noise and biases)"),
+    Field("legs_in_com_truth", 1, "", "1: truth_extra.com is the whole robot's CoM (the "
+          "prototype), 0: trunk + payload + moving load"),
 ])
-"""Parameters of the plant FMU (values of ``config.PlantConfig``)."""
+"""Parameters of the plant FMU (values of ``config.PlantConfig``, ``seed``)."""
+
+MAX_IMPACTS = 8
+"""Pendulum impacts a plant FMU can carry (slots of ``pendulum.impact_time``)."""
+MAX_WAYPOINTS = 8
+"""Moving-load waypoints a plant FMU can carry (slots of ``moving_load.waypoints``)."""
+DIRECTIONS = ("left", "right", "front", "back")
+"""``pendulum.impact_direction`` codes 0..3 (``config.PendulumImpact.direction``)."""
+
+PAYLOAD = Layout("payload", [
+    Field("mass", 1, "kg", "payload mass m_pyl (0: none; > 0 needs an FMU built with a payload)"),
+    Field("position", 2, "m", "payload CoM [x, y] on the trunk's top face, B"),
+    Field("load_time", 1, "s", "start of the 0.2 s loading ramp (0: loaded from the start)"),
+    Field("unload_time", 1, "s", "start of the 0.2 s unloading ramp (negative: never)"),
+])
+"""Payload of Sec. V-E (``config.PayloadConfig``; ``plant/payload.py``)."""
+
+PENDULUM = Layout("pendulum", [
+    Field("mass", 1, "kg", "bob mass"),
+    Field("length", 1, "m", "string length, pivot to bob centre"),
+    Field("impact_time", MAX_IMPACTS, "s", "release time of each bob (negative: never; a slot "
+          "needs a bob in the FMU's model)"),
+    Field("impact_direction", MAX_IMPACTS, "", "side each bob comes from in H: 0 left, 1 right, "
+          "2 front, 3 back"),
+])
+"""Pendulum impacts of Sec. V-A (``config.PendulumConfig``; ``plant/pendulum.py``)."""
+
+MOVING_LOAD = Layout("moving_load", [
+    Field("mass", 1, "kg", "load mass (the FMU's model must have the moving load)"),
+    Field("height", 1, "m", "load CoM above the trunk's top face"),
+    Field("dwell", 1, "s", "rest at each waypoint"),
+    Field("move_time", 1, "s", "minimum-jerk move between waypoints"),
+    Field("n_waypoints", 1, "", "number of waypoints used (1..MAX_WAYPOINTS)"),
+    Field("waypoints", 2 * MAX_WAYPOINTS, "m", "waypoints [x0, y0, x1, y1, ...] of the load CoM, B"),
+])
+"""The load moved over the trunk of Sec. V-D (``config.MovingLoadConfig``; ``plant/moving_load.py``)."""
+
+NOISE = Layout("noise", [
+    Field("position_std", 1, "m", "std of the foot-position noise per axis, B (Table 2)"),
+    Field("force_mean", 1, "N", "mean of the contact-force noise along z of B, per foot"),
+    Field("force_std", 1, "N", "std of the contact-force noise per axis, B"),
+])
+"""Sensor noise of Sec. V-C (``config.NoiseConfig``; ``plant/noise.py``)."""
+
+PLANT_ACTUATORS = Layout("plant_actuators", [
+    Field("time_constant", 1, "s", "first-order lag of the actuator torque (0: none)"),
+    Field("delay", 1, "s", "transport delay of the torque command (0: none)"),
+    Field("rate_limit", 1, "1/s", "torque-rate limit, multiples of the torque limit per second "
+          "(0: none)"),
+    Field("coulomb_friction", 1, "N m", "Coulomb joint friction (0: none)"),
+    Field("viscous_friction", 1, "N m s/rad", "viscous joint friction (0: none)"),
+])
+"""Actuation of a real robot (``config.ActuatorConfig``; ``plant/actuators.py``)."""
+
+PLANT_SENSORS = Layout("plant_sensors", [
+    Field("torque_noise", 1, "1", "torque-sensor white noise std, fraction of the limit"),
+    Field("torque_bias", 1, "1", "torque-sensor bias bound, fraction of the limit"),
+    Field("gyro_noise_density", 1, "rad/s/sqrt(Hz)", "gyro white noise density"),
+    Field("gyro_bias_walk", 1, "rad/s/sqrt(s)", "gyro bias random walk"),
+    Field("gyro_bias", 1, "rad/s", "initial gyro bias bound per axis"),
+    Field("accel_noise_density", 1, "m/s^2/sqrt(Hz)", "accelerometer white noise density"),
+    Field("accel_bias_walk", 1, "m/s^2/sqrt(s)", "accelerometer bias random walk"),
+    Field("accel_bias", 1, "m/s^2", "initial accelerometer bias bound per axis"),
+    Field("encoder_resolution", 1, "rad", "joint-angle quantisation step (0: exact)"),
+    Field("orientation", 1, "", "1: the IMU gives an orientation, 0: quat reads [1, 0, 0, 0]"),
+    Field("joint_velocity", 1, "", "1: joint velocity sensors, 0: dq reads 0"),
+])
+"""Sensors of a real robot (``config.SensorConfig``; ``plant/sensing.py``)."""
+
+EXTERNAL_WRENCH = Layout("external_wrench", [
+    Field("force", 3, "N", "force on the trunk at its CoM, W"),
+    Field("torque", 3, "N m", "torque on the trunk, W"),
+])
+"""Plant input besides the torques: a push from the master or a third FMU (MuJoCo's
+``xfrc_applied`` of the trunk; 0 in ``scalf run``)."""
 
 
 #: Labels of the scalars of a field, used in the descriptions (matched by name and size).
@@ -119,9 +197,31 @@ MPC_RANGES: dict[str, Range] = {
 
 PLANT_RANGES: dict[str, Range] = {
     "com_offset": (-0.3, 0.3), "trunk_mass": (1.0, 2000.0), "friction": (1e-3, 3.0),
-    "timestep": (1e-5, 5e-3),
+    "timestep": (1e-5, 5e-3), "seed": (0.0, 2.0 ** 53), "legs_in_com_truth": (0.0, 1.0),
 }
 """Inclusive ranges of :data:`PLANT_PARAMS` (those of ``config.PlantConfig``)."""
+
+DISTURBANCE_RANGES: dict[str, dict[str, Range]] = {
+    "payload": {"mass": (0.0, 500.0), "position": (-0.68, 0.68), "load_time": (0.0, 3600.0),
+                "unload_time": (None, 3600.0)},
+    "pendulum": {"mass": (1e-3, 500.0), "length": (0.2, 3.0), "impact_time": (None, 3600.0),
+                 "impact_direction": (0.0, 3.0)},
+    "moving_load": {"mass": (1e-3, 500.0), "height": (0.0, 1.0), "dwell": (0.0, 3600.0),
+                    "move_time": (1e-3, 3600.0), "n_waypoints": (1.0, float(MAX_WAYPOINTS)),
+                    "waypoints": (-0.68, 0.68)},
+    "noise": {"position_std": (0.0, 0.05), "force_mean": (-2000.0, 2000.0),
+              "force_std": (0.0, 2000.0)},
+    "plant_actuators": {"time_constant": (0.0, 0.2), "delay": (0.0, 0.1),
+                        "rate_limit": (0.0, 1e5), "coulomb_friction": (0.0, 500.0),
+                        "viscous_friction": (0.0, 5000.0)},
+    "plant_sensors": {"torque_noise": (0.0, 0.2), "torque_bias": (0.0, 0.2),
+                      "gyro_noise_density": (0.0, 0.1), "gyro_bias_walk": (0.0, 0.1),
+                      "gyro_bias": (0.0, 0.1), "accel_noise_density": (0.0, 1.0),
+                      "accel_bias_walk": (0.0, 1.0), "accel_bias": (0.0, 1.0),
+                      "encoder_resolution": (0.0, 0.01), "orientation": (0.0, 1.0),
+                      "joint_velocity": (0.0, 1.0)},
+}
+"""Inclusive ranges of the plant FMU's disturbance and realism blocks (the config's bounds)."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -489,30 +589,99 @@ def controller_table(params: np.ndarray, mpc_params: np.ndarray,
         step_size=float(np.asarray(params)[CTRL_PARAMS.index("dt")]))
 
 
-def plant_table(plant_params: np.ndarray) -> VariableTable:
+PLANT_PARAMETER_BLOCKS = (PLANT_PARAMS, PAYLOAD, PENDULUM, MOVING_LOAD, NOISE, PLANT_ACTUATORS,
+                          PLANT_SENSORS)
+"""The parameter blocks of the plant FMU, in value-reference order."""
+
+
+def plant_table(params: Mapping[str, np.ndarray] | np.ndarray) -> VariableTable:
     """Variables of the plant FMU.
 
     Args:
-        plant_params: start values, layout :data:`PLANT_PARAMS`. The outputs are
-            ``calculated``: the FMU fills them from the home keyframe at initialisation.
+        params: start values per parameter block name (:data:`PLANT_PARAMETER_BLOCKS`;
+            :func:`plant_parameters`), or the :data:`PLANT_PARAMS` vector alone (the other
+            blocks then hold the undisturbed, ideal plant). The outputs are ``calculated``: the
+            FMU fills them from the home keyframe at initialisation.
     """
-    from scalf_casadi.signals import SENSORS
+    from scalf_casadi.signals import SENSORS, TRUTH_EXTRA
 
+    if not isinstance(params, Mapping):
+        params = {**plant_parameters(None), "plant_params": np.asarray(params, dtype=float)}
+    ranges = {"plant_params": PLANT_RANGES, **DISTURBANCE_RANGES}
+    blocks = [Block(layout, "parameter", params[layout.name], ranges[layout.name])
+              for layout in PLANT_PARAMETER_BLOCKS]
     return VariableTable(
         identifier=PLANT_IDENTIFIER,
-        description="Scalf-III in MuJoCo (MJCF scene as a resource): joint torques in, the "
-                    "sensor frame and ground truth out; starts at the home keyframe",
+        description="Scalf-III in MuJoCo (the scenario's compiled model as a resource): joint "
+                    "torques and an external trunk wrench in, the sensor frame and ground truth "
+                    "out; payload, pendulum, moving load, sensor noise and real actuation and "
+                    "sensing as parameters; starts at the home keyframe",
         blocks=(
-            Block(PLANT_PARAMS, "parameter", plant_params, PLANT_RANGES),
+            *blocks,
             Block(ACTUATORS, "input", np.zeros(ACTUATORS.size)),
+            Block(EXTERNAL_WRENCH, "input", np.zeros(EXTERNAL_WRENCH.size)),
             Block(SENSORS, "output", np.zeros(SENSORS.size)),
             Block(TRUTH, "output", np.zeros(TRUTH.size)),
+            Block(TRUTH_EXTRA, "output", np.zeros(TRUTH_EXTRA.size)),
         ),
-        step_size=float(np.asarray(plant_params)[PLANT_PARAMS.index("timestep")]))
+        step_size=float(np.asarray(params["plant_params"])[PLANT_PARAMS.index("timestep")]))
 
 
-def plant_params_vector(plant_cfg) -> np.ndarray:
+def plant_params_vector(plant_cfg, seed: int = 0, legs_in_com_truth: bool = False
+                        ) -> np.ndarray:
     """Pack :data:`PLANT_PARAMS` from a ``config.PlantConfig``."""
     return PLANT_PARAMS.pack(dict(com_offset=plant_cfg.com_offset,
                                   trunk_mass=plant_cfg.trunk_mass,
-                                  friction=plant_cfg.friction, timestep=plant_cfg.timestep))
+                                  friction=plant_cfg.friction, timestep=plant_cfg.timestep,
+                                  seed=float(seed), legs_in_com_truth=float(legs_in_com_truth)))
+
+
+def plant_parameters(cfg) -> dict[str, np.ndarray]:
+    """Start values of every plant-FMU parameter block from a ``config.ScenarioConfig`` (None:
+    the default scenario), by block name.
+
+    Raises:
+        ValueError: more pendulum impacts or moving-load waypoints than the FMU has slots for.
+    """
+    from scalf_casadi.config import ScenarioConfig
+
+    cfg = cfg if cfg is not None else ScenarioConfig()
+    pay, pen, ml, noise = cfg.payload, cfg.pendulum, cfg.moving_load, cfg.noise
+    a, s = cfg.plant.actuators, cfg.plant.sensors
+    if len(pen.impacts) > MAX_IMPACTS:
+        raise ValueError(f"pendulum.impacts: the plant FMU carries at most {MAX_IMPACTS}, "
+                         f"got {len(pen.impacts)}")
+    if len(ml.waypoints) > MAX_WAYPOINTS:
+        raise ValueError(f"moving_load.waypoints: the plant FMU carries at most "
+                         f"{MAX_WAYPOINTS}, got {len(ml.waypoints)}")
+    times = [-1.0] * MAX_IMPACTS
+    dirs = [0.0] * MAX_IMPACTS
+    for i, imp in enumerate(pen.impacts):
+        times[i], dirs[i] = imp.time, float(DIRECTIONS.index(imp.direction))
+    w = [0.0] * (2 * MAX_WAYPOINTS)
+    for i, (x, y) in enumerate(ml.waypoints):
+        w[2 * i], w[2 * i + 1] = x, y
+    return {
+        "plant_params": plant_params_vector(cfg.plant, cfg.seed,
+                                            cfg.robot.variant == "prototype"),
+        "payload": PAYLOAD.pack(dict(mass=pay.mass, position=pay.position,
+                                     load_time=pay.load_time, unload_time=pay.unload_time)),
+        "pendulum": PENDULUM.pack(dict(mass=pen.mass, length=pen.length, impact_time=times,
+                                       impact_direction=dirs)),
+        "moving_load": MOVING_LOAD.pack(dict(
+            mass=ml.mass, height=ml.height, dwell=ml.dwell, move_time=ml.move_time,
+            n_waypoints=float(len(ml.waypoints)), waypoints=w)),
+        "noise": NOISE.pack(dict(position_std=noise.position_std, force_mean=noise.force_mean,
+                                 force_std=noise.force_std)),
+        "plant_actuators": PLANT_ACTUATORS.pack({f.name: getattr(a, f.name)
+                                                 for f in PLANT_ACTUATORS.fields}),
+        "plant_sensors": PLANT_SENSORS.pack({f.name: float(getattr(s, f.name))
+                                             for f in PLANT_SENSORS.fields}),
+    }
+
+
+def plant_parameter_values(cfg) -> dict[str, float]:
+    """Every plant-FMU parameter of the scenario ``cfg`` as {FMI variable name: value} (the
+    ``ParameterSet`` of ``scalf ssp``, the start values a master sets)."""
+    table = plant_table(plant_parameters(cfg))
+    return {v.name: float(v.start) for v in table.variables() if v.causality == "parameter"}

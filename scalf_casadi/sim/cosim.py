@@ -10,8 +10,12 @@ provide stay NaN (``mpc_solve_us``: the MPC solve is inside the controller's doS
 channels). ``tick_us`` is the controller FMU's set + doStep + get, ``plant_us`` the plant's per
 physics step.
 
-Scenarios with disturbances, sensor noise or injected faults are refused: the plant FMU is the
-undisturbed robot.
+The plant FMU is built for the scenario (``fmu.build.build_plant_fmu``: the Python plant's own
+model assembly, every value a parameter), so every shipped scenario co-simulates: payload,
+pendulum impacts, moving load, Table 2 noise and the realistic actuation and sensing. Where the
+plant is deterministic the run is ``scalf run``'s tick for tick; the FMU's random draws are its
+own (same distributions, other samples). Injected faults (NaN bursts, dropouts, QP failures)
+are refused: the controller FMU rejects non-finite inputs and has no failure input.
 """
 
 from __future__ import annotations
@@ -47,16 +51,7 @@ class CosimTiming:
 
 
 def check_cosim_scenario(cfg: ScenarioConfig) -> None:
-    """Raise :class:`ConfigError` if the scenario needs what the plant FMU does not model."""
-    from scalf_casadi.plant.disturbances import Disturbances
-
-    dist = Disturbances.from_scenario(cfg)
-    if dist.edits_model or dist.has_payload or dist.has_moving_load or dist.has_pendulum:
-        raise ConfigError(f"scenario {cfg.name}: the plant FMU has no payload, pendulum or "
-                          "moving load; co-simulate an undisturbed scenario")
-    n = cfg.noise
-    if n.position_std or n.force_mean or n.force_std:
-        raise ConfigError(f"scenario {cfg.name}: the plant FMU has no sensor noise")
+    """Raise :class:`ConfigError` if the scenario needs what the co-simulation does not do."""
     f = getattr(cfg, "faults", None)
     if f is not None and (f.nan_burst_start >= 0 or f.dropout_start >= 0 or f.qp_failure_times):
         raise ConfigError(f"scenario {cfg.name}: faults are not injected in co-simulation")
@@ -64,6 +59,17 @@ def check_cosim_scenario(cfg: ScenarioConfig) -> None:
     if abs(substeps - round(substeps)) > 1e-9:
         raise ConfigError("controller.rate_hz: the controller tick must be a whole number of "
                           "plant steps")
+
+
+def plant_is_realistic(cfg: ScenarioConfig) -> bool:
+    """Whether the scenario's plant has actuator dynamics, joint friction or sensor errors
+    (``Scalf3Plant.realistic``)."""
+    from scalf_casadi.plant.actuators import has_dynamics
+    from scalf_casadi.plant.sensing import has_errors
+
+    a = cfg.plant.actuators
+    return (has_dynamics(a) or has_errors(cfg.plant.sensors) or a.coulomb_friction > 0
+            or a.viscous_friction > 0)
 
 
 class FmuPlant:
@@ -78,8 +84,12 @@ class FmuPlant:
         self._tau = np.array(table.vrs("actuators"), dtype=np.uint32)
         self._frame = np.zeros(SENSORS.size)
         self._truth_buf = np.zeros(TRUTH.size)
-        self._com = np.asarray(cfg.plant.com_offset, dtype=float)[:2]
-        self._extra_com, self._extra_m = TRUTH_EXTRA.slice("com"), TRUTH_EXTRA.slice("m_pyl")
+        self._extra = np.array(table.vrs("truth_extra"), dtype=np.uint32)
+        self._extra_buf = np.zeros(TRUTH_EXTRA.size)
+        self._realistic = plant_is_realistic(cfg)
+        self._always = np.zeros(TRUTH_EXTRA.size, dtype=bool)
+        self._always[TRUTH_EXTRA.slice("com")] = True
+        self._always[TRUTH_EXTRA.slice("m_pyl")] = True
 
     def sensors(self) -> np.ndarray:
         self.fmu.get(self._sens, self._frame)
@@ -97,11 +107,14 @@ class FmuPlant:
         return self._truth_buf
 
     def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> bool:
-        """The configured CoM and no payload (the plant FMU has neither payload nor load):
-        constant (True)."""
-        out[self._extra_com] = self._com
-        out[self._extra_m] = 0.0
-        return True
+        """The FMU's ``truth_extra`` outputs: the true CoM and payload always, the actuator
+        torques, measured torques and IMU biases on a realistic plant (as the Python plant)."""
+        self.fmu.get(self._extra, self._extra_buf)
+        if self._realistic:
+            out[:] = self._extra_buf
+        else:
+            out[self._always] = self._extra_buf[self._always]
+        return False
 
 
 class FmuController:
@@ -171,12 +184,12 @@ def cosimulate(cfg: ScenarioConfig, fmi_version: int = 2, progress: bool = False
     check_cosim_scenario(cfg)
     cb = build_controller_fmu(cfg.controller, fmi_version, opt_level=opt_level,
                               robot=robot_description(cfg))
-    pb = build_plant_fmu(cfg.plant, fmi_version, opt_level=opt_level)
+    pb = build_plant_fmu(cfg, fmi_version, opt_level=opt_level)
     h = 1.0 / cfg.controller.rate_hz
     n_ticks = int(round(cfg.duration / h))
     log = RunLog(capacity=n_ticks)
     log.meta.update(backend="fmu", fmi_version=fmi_version, fmus=[str(cb.path), str(pb.path)],
-                    plant_realism=False)
+                    plant_realism=plant_is_realistic(cfg))
     solved_at = np.zeros(n_ticks, dtype=bool)
 
     def mark_solves(tick: Tick) -> None:
