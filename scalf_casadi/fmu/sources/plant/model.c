@@ -364,6 +364,10 @@ static double py_floordiv(double x, double y) { /* Python's float // */
     return fl;
 }
 
+/* libm's pow through a pointer: gcc turns pow(x, 2.0) into x * x, which is not always libm's
+ * (Python's ** calls libm's pow) */
+static double (*volatile libm_pow)(double, double) = pow;
+
 static void min_jerk(double u, double* s, double* ds) {
     if (u <= 0.0) {
         *s = 0.0;
@@ -372,8 +376,8 @@ static void min_jerk(double u, double* s, double* ds) {
         *s = 1.0;
         *ds = 0.0;
     } else {
-        *s = pow(u, 3.0) * (10 - 15 * u + 6 * u * u);
-        *ds = 30 * u * u * pow(1 - u, 2.0);
+        *s = libm_pow(u, 3.0) * (10 - 15 * u + 6 * u * u);
+        *ds = 30 * u * u * libm_pow(1 - u, 2.0);
     }
 }
 
