@@ -1,0 +1,178 @@
+"""The controller and plant FMUs of a scenario as one SSP 1.0 system (``scalf ssp``).
+
+An ``.ssp`` is a zip (SSP 1.0, System Structure and Parameterization, Modelica Association)::
+
+    SystemStructure.ssd             the system: two components, their connectors, connections,
+                                    the scenario's parameter values, the default experiment
+    resources/scalf3_controller.fmu the controller FMU of the scenario (fmu/build.py)
+    resources/scalf3_plant.fmu      the plant FMU of the scenario (its model and parameters)
+
+``SystemStructure.ssd`` follows ``SystemStructureDescription.xsd`` of SSP 1.0 (namespaces
+``ssd``, ``ssc``, ``ssv``; ``tests/fmu/test_ssp.py`` validates it against the 1.0.1 schema):
+
+* ``ssd:Component`` ``controller`` and ``plant`` (``type="application/x-fmu-sharedlibrary"``,
+  ``source="resources/<identifier>.fmu"``), with a ``ssd:Connector`` (typed ``ssc:Real``) for
+  every input, output and parameter of the FMU;
+* ``ssd:Connection`` for every variable that is an output of one FMU and an input of the other,
+  matched by name (the variable tables name them alike): the 46 ``sensors.*`` plant ->
+  controller and the 12 ``actuators.tau[i]`` controller -> plant;
+* a ``ssd:ParameterBinding`` per component with an inline ``ssv:ParameterSet`` named after the
+  scenario: every parameter's value (the scenario's), and for the controller the scenario's
+  final ``command.velocity`` as the start value of its command inputs (``scalf run`` ramps the
+  command in after the stand; a tool that wants the ramp connects a signal source to
+  ``command.velocity[i]``); the plant's ``external_wrench`` inputs stay 0 (free for a push);
+* ``ssd:DefaultExperiment`` from 0 to the scenario's duration, with the OSP annotation
+  (``com.opensimulationplatform``, ``osp:FixedStepAlgorithm baseStepSize``) that libcosim reads
+  for the step: the controller tick.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+from scalf_casadi.config import ScenarioConfig
+
+SSD_NAME = "SystemStructure.ssd"
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+}
+CONTROLLER, PLANT = "controller", "plant"
+"""Component (instance) names in the system."""
+
+
+@dataclass(frozen=True)
+class SspBuild:
+    """A written ``.ssp``.
+
+    Attributes:
+        path: the ``.ssp`` file.
+        fmus: {component name: the FMU file it contains}.
+        connections: [(start element, start connector, end element, end connector)].
+        parameters: {component name: {variable name: value}} of the ParameterSets.
+    """
+
+    path: Path
+    fmus: dict
+    connections: list
+    parameters: dict
+
+
+def _kind(causality: str) -> str:
+    return {"parameter": "parameter", "input": "input", "output": "output"}[causality]
+
+
+def connections_of(tables: dict) -> list[tuple[str, str, str, str]]:
+    """Every output of one component that is an input (same name) of another."""
+    out = []
+    for src, t_src in tables.items():
+        outputs = [v.name for v in t_src.variables() if v.causality == "output"]
+        for dst, t_dst in tables.items():
+            if dst == src:
+                continue
+            inputs = {v.name for v in t_dst.variables() if v.causality == "input"}
+            out += [(src, name, dst, name) for name in outputs if name in inputs]
+    return out
+
+
+def system_structure(cfg: ScenarioConfig, tables: dict, sources: dict,
+                     parameters: dict, step_size: float) -> str:
+    """The text of ``SystemStructure.ssd``.
+
+    Args:
+        cfg: the scenario (name, description, duration).
+        tables: {component name: its ``VariableTable``}.
+        sources: {component name: path of its FMU inside the ``.ssp``}.
+        parameters: {component name: {variable name: value}} for the ParameterSets.
+        step_size: the co-simulation step, s.
+    """
+    q = quoteattr
+    L = ['<?xml version="1.0" encoding="UTF-8"?>',
+         f'<ssd:SystemStructureDescription version="1.0" name={q(cfg.name)}',
+         *[f'    xmlns:{k}="{v}"' for k, v in NS.items()],
+         f'    generationTool="scalf_casadi (scalf ssp)">',
+         f'  <ssd:System name={q(cfg.name)} description={q(cfg.description or cfg.name)}>',
+         "    <ssd:Elements>"]
+    for name, table in tables.items():
+        L.append(f'      <ssd:Component name={q(name)} type="application/x-fmu-sharedlibrary" '
+                 f'source={q(sources[name])} implementation="CoSimulation">')
+        L.append("        <ssd:Connectors>")
+        for v in table.variables():
+            if v.causality == "independent":
+                continue
+            L.append(f'          <ssd:Connector name={q(v.name)} kind="{_kind(v.causality)}">'
+                     "<ssc:Real/></ssd:Connector>")
+        L.append("        </ssd:Connectors>")
+        values = parameters.get(name)
+        if values:
+            L += ["        <ssd:ParameterBindings>", "          <ssd:ParameterBinding>",
+                  "            <ssd:ParameterValues>",
+                  f'              <ssv:ParameterSet version="1.0" name={q(cfg.name)}>',
+                  "                <ssv:Parameters>"]
+            for vname, value in values.items():
+                L.append(f"                  <ssv:Parameter name={q(vname)}>"
+                         f'<ssv:Real value="{float(value)!r}"/></ssv:Parameter>')
+            L += ["                </ssv:Parameters>", "              </ssv:ParameterSet>",
+                  "            </ssd:ParameterValues>", "          </ssd:ParameterBinding>",
+                  "        </ssd:ParameterBindings>"]
+        L.append("      </ssd:Component>")
+    L.append("    </ssd:Elements>")
+    L.append("    <ssd:Connections>")
+    for a, ca, b, cb in connections_of(tables):
+        L.append(f"      <ssd:Connection startElement={q(a)} startConnector={q(ca)} "
+                 f"endElement={q(b)} endConnector={q(cb)}/>")
+    L.append("    </ssd:Connections>")
+    L.append("  </ssd:System>")
+    L += [f'  <ssd:DefaultExperiment startTime="0.0" stopTime="{float(cfg.duration)!r}">',
+          "    <ssd:Annotations>",
+          '      <ssc:Annotation type="com.opensimulationplatform">',
+          f'        <osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="{step_size!r}"/>'
+          "</osp:Algorithm>",
+          "      </ssc:Annotation>",
+          "    </ssd:Annotations>",
+          "  </ssd:DefaultExperiment>",
+          "</ssd:SystemStructureDescription>", ""]
+    return "\n".join(L)
+
+
+def write_ssp(cfg: ScenarioConfig, out_dir: Path, fmi_version: int = 2,
+              opt_level: str | None = None) -> SspBuild:
+    """Build (or reuse) both FMUs of ``cfg`` and write ``<out_dir>/<scenario>.ssp``.
+
+    Raises:
+        ConfigError: a scenario the co-simulation cannot run (injected faults).
+    """
+    from scalf_casadi.fmu.build import build_controller_fmu, build_plant_fmu
+    from scalf_casadi.kinematics.robot import robot_description
+    from scalf_casadi.sim.cosim import check_cosim_scenario
+
+    check_cosim_scenario(cfg)
+    cb = build_controller_fmu(cfg.controller, fmi_version, opt_level=opt_level,
+                              robot=robot_description(cfg))
+    pb = build_plant_fmu(cfg, fmi_version, opt_level=opt_level)
+    builds = {CONTROLLER: cb, PLANT: pb}
+    tables = {k: b.table for k, b in builds.items()}
+    sources = {k: f"resources/{b.path.name}" for k, b in builds.items()}
+    params = {k: {v.name: float(v.start) for v in t.variables() if v.causality == "parameter"}
+              for k, t in tables.items()}
+    command = cfg.command.steps[-1].velocity if cfg.command.steps else cfg.command.velocity
+    for i, x in enumerate(command):
+        params[CONTROLLER][f"command.velocity[{i}]"] = float(x)
+    step = 1.0 / cfg.controller.rate_hz
+    ssd = system_structure(cfg, tables, sources, params, step)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / f"{cfg.name}.ssp"
+    tmp = path.with_suffix(".ssp.tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr(SSD_NAME, ssd)
+        for k, b in builds.items():
+            zf.write(b.path, sources[k])
+    tmp.replace(path)
+    return SspBuild(path, {k: b.path for k, b in builds.items()}, connections_of(tables),
+                    params)
