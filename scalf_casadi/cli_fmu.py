@@ -7,10 +7,17 @@
     from the scenario (default: the default config). Prints the path and FMPy's validation.
 ``scalf cosim [--scenario NAME] [--duration S] [--fmi 2|3] [--set KEY=VALUE]... [--out DIR]``
     Co-simulate both FMUs with FMPy as the master at the controller tick (1 ms) on NAME
-    (``trot-in-place``) and write the same files as ``scalf run`` (config.toml, log.npz,
+    (``trot-in-place``; any shipped scenario or TOML: the plant FMU is built for it, with its
+    payload, pendulum, moving load, noise and realism; ``--duration`` defaults to the
+    scenario's) and write the same files as ``scalf run`` (config.toml, log.npz,
     metrics.json, plots, report.md) plus ``cosim.json`` (FMU paths and timings) into ``DIR``
     (``results/cosim-<name>/``); prints the summary, the controller FMU's doStep time and the
     co-simulation real-time factor.
+
+``scalf ssp [SCENARIO] [--out DIR] [--fmi 2|3] [--set KEY=VALUE]...``
+    Write ``DIR/<name>.ssp`` (default ``results/ssp/``): the scenario's controller and plant
+    FMUs as one SSP 1.0 system (``fmu/ssp.py``: both FMUs under resources/, every connection,
+    the scenario's parameter values) that FMI tools (libcosim, ...) open as it is.
 
 Registered in ``cli.py`` by :func:`add_commands`; errors (``cli_common``) go through ``cli.main``'s
 exit codes.
@@ -24,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 COSIM_SCENARIO = "trot-in-place"
-COSIM_DURATION_S = 10.0
+SSP_OUT = Path("results") / "ssp"
 
 
 def add_commands(sub: Any, set_help: str) -> None:
@@ -43,14 +50,24 @@ def add_commands(sub: Any, set_help: str) -> None:
     s = sub.add_parser("cosim", help="co-simulate the controller and plant FMUs with FMPy and "
                        "write the same results as 'scalf run'")
     s.add_argument("--scenario", default=COSIM_SCENARIO, metavar="NAME",
-                   help=f"scenario (default {COSIM_SCENARIO}; no disturbances, noise or faults)")
-    s.add_argument("--duration", type=float, default=COSIM_DURATION_S, metavar="S",
-                   help=f"simulated time, s (default {COSIM_DURATION_S:g})")
+                   help=f"shipped scenario or TOML file (default {COSIM_SCENARIO}; every "
+                   "shipped scenario runs; injected faults are refused)")
+    s.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="simulated time, s (default: the scenario's)")
     s.add_argument("--fmi", type=int, choices=[2, 3], default=2, help="FMI version (default 2)")
     s.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
     s.add_argument("--out", metavar="DIR", help="output folder (default results/cosim-<name>/)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_cosim)
+
+    s = sub.add_parser("ssp", help="write the scenario's controller and plant FMUs as one SSP "
+                       "1.0 system (.ssp) for FMI tools")
+    s.add_argument("scenario", nargs="?", default=COSIM_SCENARIO, metavar="SCENARIO",
+                   help=f"shipped scenario or TOML file (default {COSIM_SCENARIO})")
+    s.add_argument("--out", metavar="DIR", help=f"output folder (default {SSP_OUT}/)")
+    s.add_argument("--fmi", type=int, choices=[2, 3], default=2, help="FMI version (default 2)")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
+    s.set_defaults(func=cmd_ssp)
 
 
 def _scenario(name: str | None, sets: list[str] | None) -> Any:
@@ -97,10 +114,11 @@ def cmd_cosim(args: argparse.Namespace) -> int:
     from scalf_casadi.sim.cosim import cosimulate
     from scalf_casadi.sim.metrics import nan_to_none
 
-    if not args.duration > 0:
+    if args.duration is not None and not args.duration > 0:
         from scalf_casadi.cli_common import UsageError
         raise UsageError(f"--duration must be > 0 s, got {args.duration}")
-    cfg = load_scenario(args.scenario, [*(args.set or []), f"duration={args.duration!r}"])
+    duration = [] if args.duration is None else [f"duration={args.duration!r}"]
+    cfg = load_scenario(args.scenario, [*(args.set or []), *duration])
     out = Path(args.out) if args.out else Path("results") / f"cosim-{cfg.name}"
     prepare_out_dir(out)
     (out / "config.toml").write_text(to_toml(cfg))
@@ -124,6 +142,27 @@ def cmd_cosim(args: argparse.Namespace) -> int:
     print(summary(nan_to_none(metrics), cfg, out))
     for line in timing_lines(log.meta["timing"], args.fmi):
         print(line)
+    return 0
+
+
+def cmd_ssp(args: argparse.Namespace) -> int:
+    from scalf_casadi.cli_common import RunFailure, one_line, prepare_out_dir
+    from scalf_casadi.codegen.build import CompilerNotFound
+    from scalf_casadi.config import load_scenario
+    from scalf_casadi.fmu.ssp import write_ssp
+
+    cfg = load_scenario(args.scenario, args.set or [])
+    out = prepare_out_dir(Path(args.out) if args.out else SSP_OUT)
+    try:
+        b = write_ssp(cfg, out, args.fmi)
+    except CompilerNotFound as e:
+        raise RunFailure(one_line(e)) from None
+    except (RuntimeError, OSError) as e:
+        raise RunFailure(f"building the FMUs failed: {one_line(e)}") from None
+    n_par = {k: len(v) for k, v in b.parameters.items()}
+    print(f"{b.path} (SSP 1.0, FMI {args.fmi}.0: {', '.join(b.fmus)}; "
+          f"{len(b.connections)} connections; parameter values: "
+          + ", ".join(f"{k} {n}" for k, n in n_par.items()) + ")")
     return 0
 
 

@@ -75,8 +75,12 @@ def plant_is_realistic(cfg: ScenarioConfig) -> bool:
 class FmuPlant:
     """The plant FMU as a loop backend (:class:`~scalf_casadi.sim.closed_loop.PlantBackend`)."""
 
-    def __init__(self, fmu: FmuInstance, table, cfg: ScenarioConfig, h: float) -> None:
+    def __init__(self, fmu: FmuInstance, table, cfg: ScenarioConfig, h: float,
+                 held: np.ndarray | None = None) -> None:
         from scalf_casadi.signals import SENSORS, TRUTH, TRUTH_EXTRA
+
+        self._held = None if held is None else np.array(held, dtype=float)
+        """Jacobi coupling: the torques of the tick before (starting from ``held``)."""
 
         self.fmu, self.h, self.time = fmu, h, 0.0
         self._sens = np.array(table.vrs("sensors"), dtype=np.uint32)
@@ -97,7 +101,11 @@ class FmuPlant:
 
     def advance(self, tau: np.ndarray, substeps: int) -> None:
         """One doStep of the tick ``h`` (whole multiples of the physics step)."""
-        self.fmu.set(self._tau, tau)
+        if self._held is not None:  # Jacobi: this tick's torques act in the next tick
+            self.fmu.set(self._tau, self._held)
+            self._held[:] = tau
+        else:
+            self.fmu.set(self._tau, tau)
         self.fmu.do_step(self.time, self.h)
         self.time = self.time + self.h
 
@@ -166,9 +174,18 @@ class FmuController:
         raise ConfigError("faults are not injected in co-simulation")
 
 
+COUPLINGS = ("gauss-seidel", "jacobi")
+
+
 def cosimulate(cfg: ScenarioConfig, fmi_version: int = 2, progress: bool = False,
-               opt_level: str | None = None) -> RunLog:
+               opt_level: str | None = None, coupling: str = "gauss-seidel") -> RunLog:
     """Build (or reuse) both FMUs for ``cfg`` and co-simulate ``cfg.duration`` seconds.
+
+    Args:
+        coupling: ``gauss-seidel`` (the controller steps first and its torques act in the
+            same tick: ``scalf run``'s loop) or ``jacobi`` (both step on the outputs of the
+            tick before, as libcosim's fixed-step algorithm does: the torques act one tick
+            later, starting from the controller FMU's initial outputs).
 
     Returns:
         The run's log; ``log.meta`` has ``fmi_version``, ``fmus`` (paths) and ``timing``
@@ -181,6 +198,8 @@ def cosimulate(cfg: ScenarioConfig, fmi_version: int = 2, progress: bool = False
     from scalf_casadi.fmu.build import build_controller_fmu, build_plant_fmu
     from scalf_casadi.kinematics.robot import robot_description
 
+    if coupling not in COUPLINGS:
+        raise ValueError(f"coupling {coupling!r} is not one of {COUPLINGS}")
     check_cosim_scenario(cfg)
     cb = build_controller_fmu(cfg.controller, fmi_version, opt_level=opt_level,
                               robot=robot_description(cfg))
@@ -188,7 +207,7 @@ def cosimulate(cfg: ScenarioConfig, fmi_version: int = 2, progress: bool = False
     h = 1.0 / cfg.controller.rate_hz
     n_ticks = int(round(cfg.duration / h))
     log = RunLog(capacity=n_ticks)
-    log.meta.update(backend="fmu", fmi_version=fmi_version, fmus=[str(cb.path), str(pb.path)],
+    log.meta.update(backend="fmu", coupling=coupling, fmi_version=fmi_version, fmus=[str(cb.path), str(pb.path)],
                     plant_realism=plant_is_realistic(cfg))
     solved_at = np.zeros(n_ticks, dtype=bool)
 
@@ -205,6 +224,9 @@ def cosimulate(cfg: ScenarioConfig, fmi_version: int = 2, progress: bool = False
     try:
         ctrl_fmu.initialize()
         plant_fmu.initialize()
+        if coupling == "jacobi":
+            tau0 = ctrl_fmu.get(np.array(cb.table.vrs("actuators"), dtype=np.uint32))
+            plant = FmuPlant(plant_fmu, pb.table, cfg, h, held=tau0)
         run_loop(cfg, plant, FmuController(ctrl_fmu, cb.table, h), log, [mark_solves],
                  progress=f"{cfg.name} (FMI {fmi_version})" if progress else None,
                  substeps=round(h / cfg.plant.timestep), tick_s=h)
