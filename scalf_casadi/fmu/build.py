@@ -308,8 +308,22 @@ def plant_model_bytes(cfg: ScenarioConfig) -> bytes:
     return buf.tobytes()
 
 
+def numpy_random_dirs() -> tuple[Path, Path]:
+    """numpy's C random library for C users: (include folder with ``numpy/random/bitgen.h``,
+    the static ``libnpyrandom.a``), from the installed numpy wheel (found without importing)."""
+    spec = importlib.util.find_spec("numpy")
+    if spec is None or not spec.submodule_search_locations:
+        raise RuntimeError("numpy is not installed")
+    root = Path(list(spec.submodule_search_locations)[0])
+    include, lib = root / "_core" / "include", root / "random" / "lib" / "libnpyrandom.a"
+    if not (include / "numpy" / "random" / "bitgen.h").is_file() or not lib.is_file():
+        raise RuntimeError(f"numpy in {root} has no libnpyrandom.a / numpy/random/bitgen.h: the "
+                           "plant FMU draws its noise with numpy's C random library")
+    return include, lib
+
+
 def _plant_recipe(cfg: ScenarioConfig) -> _Recipe:
-    from scalf_casadi.plant import actuators, moving_load, payload, pendulum
+    from scalf_casadi.plant import actuators, moving_load, payload, pendulum, sensing
     from scalf_casadi.plant.scalf3 import SENSOR_BLOCKS
     from scalf_casadi.signals import SENSORS
 
@@ -370,6 +384,7 @@ def _plant_recipe(cfg: ScenarioConfig) -> _Recipe:
         f"#define PENDULUM_PARK_M {_c_num(pendulum.PARK_M)}",
         f"#define PENDULUM_K_HALF {pendulum.K_HALF!r}",
         f"#define FRICTION_SOLREF_STEPS {_c_num(actuators.FRICTION_SOLREF_STEPS)}",
+        f"#define SENSING_BLOCK_STEPS {sensing.BLOCK_STEPS}",
         "#ifdef PLANT_TABLES  /* model.c only */",
         f"static const char* const FOOT_GEOMS[N_FEET] = {{{', '.join(map(q, FOOT_NAMES))}}};",
         "static const char* const JOINT_NAMES[N_ACTUATORS] = {",
@@ -386,15 +401,19 @@ def _plant_recipe(cfg: ScenarioConfig) -> _Recipe:
         "#endif",
     ]
     assert ACTUATORS.size == len(ACTUATOR_NAMES) == len(JOINT_NAMES)
+    np_include, np_random = numpy_random_dirs()
     return _Recipe(
         identifier=table.identifier, table=table, model_dir="plant",
         config_extra="\n".join(extra),
-        include_dirs=(mj / "include",),
-        link=("-L{bindir}", f"-l:{lib.name}", "-Wl,-rpath,$ORIGIN", "-lm"),
+        include_dirs=(mj / "include", np_include),
+        link=(str(np_random), "-L{bindir}", f"-l:{lib.name}", "-Wl,-rpath,$ORIGIN", "-lm"),
         binaries={lib.name: lib}, resources=resources,
         libraries_doc=(("mujoco", f"MuJoCo (Apache-2.0) {lib.name} and headers of the mujoco "
-                        "wheel; the binary is shipped next to the FMU's"),),
-        versions={"mujoco": lib.name})
+                        "wheel; the binary is shipped next to the FMU's"),
+                       ("npyrandom", "numpy's C random library (BSD-3-Clause): the static "
+                        "libnpyrandom.a and numpy/random/bitgen.h of the numpy wheel")),
+        versions={"mujoco": lib.name, "numpy": np.__version__,
+                  "npyrandom": _file_digest(np_random)})
 
 
 # --------------------------------------------------------------------------------------------

@@ -21,10 +21,10 @@
  *                  quantisation, no orientation / no joint velocity (plant/sensing.py)
  *   noise          Table 2 foot-position and contact-force noise through J (plant/noise.py)
  *
- * Everything deterministic is the Python code's arithmetic in the same order, so with the
- * same parameters the trajectory is the Python plant's tick for tick. The random draws are
- * not numpy's: they come from xoshiro256** streams seeded from (seed, stream) with Marsaglia's
- * polar method for the normals (same distributions, other samples).
+ * Everything is the Python code's arithmetic in the same order, and the random draws are
+ * numpy's (below), so with the same parameters the trajectory is the Python plant's tick for
+ * tick (the Table 2 noise maps its draws through J with LU and sums of our own, which may
+ * differ from numpy's BLAS/LAPACK in the last bit).
  *
  * The input external_wrench (force and torque, W) is MuJoCo's xfrc_applied of the trunk (at
  * its CoM), held over doStep.
@@ -43,62 +43,116 @@
 #include <string.h>
 
 #include <mujoco/mujoco.h>
+#include <numpy/random/bitgen.h>
 
-/* ---- random streams (xoshiro256**, splitmix64 seeding, polar normals) ---- */
+/* ---- random streams: numpy's Generator(PCG64(SeedSequence([seed, stream]))) ----
+ *
+ * numpy's SeedSequence (entropy = the uint32 words of the seed, then the stream word; pool of
+ * 4 words; generate_state(4, uint64)) seeds a PCG64 (128-bit LCG, XSL-RR output), and the draws
+ * are numpy's own C (random_standard_normal, random_uniform of libnpyrandom.a, which numpy
+ * ships for C users and the FMU links statically): the same numbers as the Python plant's
+ * np.random.default_rng([seed, stream]), in the same order. */
+typedef __uint128_t u128;
+
 typedef struct {
-    uint64_t s[4];
-    int has_spare;
-    double spare;
+    u128 state, inc;
+    int has_uint32;
+    uint32_t uinteger;
+} Pcg64;
+
+typedef struct {
+    Pcg64 pcg;
+    bitgen_t bg;
 } Rng;
 
-static uint64_t splitmix64(uint64_t* x) {
-    uint64_t z = (*x += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
+double random_standard_normal(bitgen_t* bitgen_state);           /* libnpyrandom.a */
+double random_uniform(bitgen_t* bitgen_state, double lower, double range);
+
+#define PCG_MULT (((u128)2549297995355413924ULL << 64) + 4865540595714422341ULL)
+
+static void pcg_step(Pcg64* r) { r->state = r->state * PCG_MULT + r->inc; }
+
+static uint64_t pcg_next64(void* st) {
+    Pcg64* r = (Pcg64*)st;
+    uint64_t x;
+    unsigned rot;
+    pcg_step(r);
+    x = (uint64_t)(r->state >> 64) ^ (uint64_t)r->state;
+    rot = (unsigned)(r->state >> 122);
+    return (x >> rot) | (x << ((64 - rot) & 63));
 }
 
-static void rng_seed(Rng* r, double seed, uint64_t stream) {
-    uint64_t x = (uint64_t)seed * 0x100000001B3ULL ^ stream;
-    int i;
-    for (i = 0; i < 4; i++) r->s[i] = splitmix64(&x);
-    r->has_spare = 0;
-}
-
-static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-
-static uint64_t rng_next(Rng* r) {
-    uint64_t* s = r->s;
-    uint64_t out = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
-    s[2] ^= s[0];
-    s[3] ^= s[1];
-    s[1] ^= s[2];
-    s[0] ^= s[3];
-    s[2] ^= t;
-    s[3] = rotl(s[3], 45);
-    return out;
-}
-
-static double rng_uniform(Rng* r, double lo, double hi) { /* [lo, hi) */
-    return lo + (hi - lo) * ((double)(rng_next(r) >> 11) * 0x1.0p-53);
-}
-
-static double rng_normal(Rng* r) {
-    double u, v, q, f;
-    if (r->has_spare) {
-        r->has_spare = 0;
-        return r->spare;
+static uint32_t pcg_next32(void* st) {
+    Pcg64* r = (Pcg64*)st;
+    uint64_t next;
+    if (r->has_uint32) {
+        r->has_uint32 = 0;
+        return r->uinteger;
     }
-    do {
-        u = rng_uniform(r, -1.0, 1.0);
-        v = rng_uniform(r, -1.0, 1.0);
-        q = u * u + v * v;
-    } while (q >= 1.0 || q == 0.0);
-    f = sqrt(-2.0 * log(q) / q);
-    r->spare = v * f;
-    r->has_spare = 1;
-    return u * f;
+    next = pcg_next64(st);
+    r->has_uint32 = 1;
+    r->uinteger = (uint32_t)(next >> 32);
+    return (uint32_t)(next & 0xffffffffULL);
 }
+
+static double pcg_next_double(void* st) {
+    return (double)(pcg_next64(st) >> 11) * (1.0 / 9007199254740992.0);
+}
+
+static uint32_t seq_hashmix(uint32_t value, uint32_t* hash_const) {
+    value ^= *hash_const;
+    *hash_const *= 0x931e8875U;
+    value *= *hash_const;
+    value ^= value >> 16;
+    return value;
+}
+
+static uint32_t seq_mix(uint32_t x, uint32_t y) {
+    uint32_t r = 0xca01f9ddU * x - 0x4973f715U * y;
+    return r ^ (r >> 16);
+}
+
+static void rng_seed(Rng* r, double seed, uint32_t stream) {
+    uint32_t entropy[4], pool[4], hash_const = 0x43b0d7e5U, words[8];
+    uint64_t s = (uint64_t)seed, st[4];
+    int n = 0, i, j;
+    do { /* numpy's uint32 words of a Python int, least significant first */
+        entropy[n++] = (uint32_t)(s & 0xffffffffULL);
+        s >>= 32;
+    } while (s && n < 3);
+    entropy[n++] = stream;
+    for (i = 0; i < 4; i++) pool[i] = seq_hashmix(i < n ? entropy[i] : 0U, &hash_const);
+    for (i = 0; i < 4; i++)
+        for (j = 0; j < 4; j++)
+            if (i != j) pool[j] = seq_mix(pool[j], seq_hashmix(pool[i], &hash_const));
+    for (i = 4; i < n; i++)
+        for (j = 0; j < 4; j++) pool[j] = seq_mix(pool[j], seq_hashmix(entropy[i], &hash_const));
+    hash_const = 0x8b51f9ddU;
+    for (i = 0; i < 8; i++) {
+        uint32_t v = pool[i % 4] ^ hash_const;
+        hash_const *= 0x58f38dedU;
+        v *= hash_const;
+        words[i] = v ^ (v >> 16);
+    }
+    for (i = 0; i < 4; i++) st[i] = (uint64_t)words[2 * i] | ((uint64_t)words[2 * i + 1] << 32);
+    /* pcg64_set_seed: seed = st[0]:st[1], increment = st[2]:st[3] (high:low) */
+    r->pcg.inc = ((((u128)st[2] << 64) | st[3]) << 1) | 1U;
+    r->pcg.state = 0;
+    pcg_step(&r->pcg);
+    r->pcg.state += ((u128)st[0] << 64) | st[1];
+    pcg_step(&r->pcg);
+    r->pcg.has_uint32 = 0;
+    r->pcg.uinteger = 0;
+    r->bg.state = &r->pcg;
+    r->bg.next_uint64 = pcg_next64;
+    r->bg.next_uint32 = pcg_next32;
+    r->bg.next_double = pcg_next_double;
+    r->bg.next_raw = pcg_next64;
+}
+
+static double rng_uniform(Rng* r, double lo, double hi) { return random_uniform(&r->bg, lo, hi - lo); }
+
+static double rng_normal(Rng* r) { return random_standard_normal(&r->bg); }
 
 /* ---- the plant ---- */
 #define MAX_DELAY_STEPS 1024
@@ -134,14 +188,15 @@ typedef struct {
     int errors, quantise;
     Rng rng_tau, rng_imu, rng_noise;
     double tau_std[N_ACTUATORS], imu_std[6], walk_std[6], tau_bias[N_ACTUATORS];
-    double bias[6], bias_next[6], off_imu[6], off_tau[N_ACTUATORS];
+    double bias[6], bias_next[6], walk[6], cumsum[6], off_imu[6], off_tau[N_ACTUATORS];
+    int block_k;
     int noisy;
     mjtNum* jac; /* (3, nv) foot-site Jacobian of the noise */
 } Plant;
 
-#define STREAM_TORQUE 0x70AC5EULL /* the stream words of plant/sensing.py and plant/noise.py */
-#define STREAM_IMU 0x1311A0ULL
-#define STREAM_NOISE 0x5E1505ULL
+#define STREAM_TORQUE 0x70AC5EU /* the stream words of plant/sensing.py and plant/noise.py */
+#define STREAM_IMU 0x1311A0U
+#define STREAM_NOISE 0x5E1505U
 #define NAN_ ((double)NAN)
 
 /* ---- MuJoCo error handling ---- */
@@ -529,19 +584,28 @@ static void actuators_step(Plant* p, const double* cmd, double* y) {
     if (p->n_delay) p->head = (p->head + 1) % p->n_delay;
 }
 
-/* ---- sensor errors (plant/sensing.py), one draw per physics step ---- */
+/* ---- sensor errors (plant/sensing.py), one draw per physics step ----
+ * SensorErrors draws SENSING_BLOCK_STEPS steps at a time and sums the bias walk with a cumsum:
+ * bias[k] = (b_block + cumsum(walk)[k]) - walk[k] within a block, b_block of the next block =
+ * bias[last] + walk[last]. The same arithmetic here, one step at a time. */
 
 static void errors_draw(Plant* p) {
     double z[12];
     int k;
-    memcpy(p->bias, p->bias_next, sizeof p->bias);
+    if (p->block_k == SENSING_BLOCK_STEPS) { /* a new block: b_block = bias[-1] + walk[-1] */
+        for (k = 0; k < 6; k++) p->bias_next[k] = p->bias[k] + p->walk[k];
+        p->block_k = 0;
+    }
     for (k = 0; k < 12; k++) z[k] = rng_normal(&p->rng_imu);
     for (k = 0; k < 6; k++) {
+        p->walk[k] = p->walk_std[k] * z[6 + k];
+        p->cumsum[k] = p->block_k == 0 ? p->walk[k] : p->cumsum[k] + p->walk[k];
+        p->bias[k] = p->bias_next[k] + p->cumsum[k] - p->walk[k];
         p->off_imu[k] = p->bias[k] + p->imu_std[k] * z[k];
-        p->bias_next[k] = p->bias[k] + p->walk_std[k] * z[6 + k];
     }
     for (k = 0; k < N_ACTUATORS; k++)
         p->off_tau[k] = p->tau_bias[k] + p->tau_std[k] * rng_normal(&p->rng_tau);
+    p->block_k++;
 }
 
 static void errors_apply(ModelInstance* inst, Plant* p, double* s) {
@@ -565,18 +629,43 @@ static void errors_apply(ModelInstance* inst, Plant* p, double* s) {
 
 /* ---- Table 2 noise (plant/noise.py): q += J^-1 p, tau -= J^T f, per leg ---- */
 
-static int solve3(const double A[9], const double b[3], double x[3]) {
-    double det = A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) +
-                 A[2] * (A[3] * A[7] - A[4] * A[6]);
-    int c, r;
-    if (det == 0.0 || !isfinite(det)) return 1;
-    for (c = 0; c < 3; c++) {
-        double M[9];
-        memcpy(M, A, sizeof M);
-        for (r = 0; r < 3; r++) M[3 * r + c] = b[r];
-        x[c] = (M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) +
-                M[2] * (M[3] * M[7] - M[4] * M[6])) / det;
+/* x = A^-1 b for a 3x3 A (row-major) by LU with partial pivoting (LAPACK dgesv's steps:
+ * dgetf2 scales the column by the reciprocal of the pivot, dgetrs substitutes). */
+static int solve3(const double A_in[9], const double b_in[3], double x[3]) {
+    double A[9], b[3], t;
+    int piv[3], i, j, k;
+    memcpy(A, A_in, sizeof A);
+    memcpy(b, b_in, sizeof b);
+    for (j = 0; j < 3; j++) {
+        int r = j;
+        for (i = j + 1; i < 3; i++)
+            if (fabs(A[3 * i + j]) > fabs(A[3 * r + j])) r = i;
+        piv[j] = r;
+        if (A[3 * r + j] == 0.0) return 1;
+        if (r != j)
+            for (k = 0; k < 3; k++) {
+                t = A[3 * j + k];
+                A[3 * j + k] = A[3 * r + k];
+                A[3 * r + k] = t;
+            }
+        t = 1.0 / A[3 * j + j];
+        for (i = j + 1; i < 3; i++) A[3 * i + j] *= t;
+        for (i = j + 1; i < 3; i++)
+            for (k = j + 1; k < 3; k++) A[3 * i + k] -= A[3 * i + j] * A[3 * j + k];
     }
+    for (j = 0; j < 3; j++)
+        if (piv[j] != j) {
+            t = b[j];
+            b[j] = b[piv[j]];
+            b[piv[j]] = t;
+        }
+    for (j = 0; j < 3; j++)
+        for (i = j + 1; i < 3; i++) b[i] -= b[j] * A[3 * i + j];
+    for (j = 2; j >= 0; j--) {
+        b[j] /= A[3 * j + j];
+        for (i = 0; i < j; i++) b[i] -= b[j] * A[3 * i + j];
+    }
+    memcpy(x, b, sizeof b);
     return 0;
 }
 
@@ -585,26 +674,31 @@ static void noise_apply(ModelInstance* inst, Plant* p, double* s) {
     const mjModel* m = p->m;
     const mjtNum* R = p->d->xmat + 9 * p->trunk_body;
     mjtNum* jac = p->jac;
+    double J[N_FEET][9], pn[N_FEET][3], fn[N_FEET][3];
     int leg, i, j, k;
     for (leg = 0; leg < N_FEET; leg++) {
-        double J[9], pn[3], fn[3], dq[3];
         mj_jacSite(m, p->d, jac, NULL, p->foot_site[leg]);
         for (i = 0; i < 3; i++) /* J = R_WB^T jacp[:, leg dofs] */
             for (j = 0; j < 3; j++) {
                 double a = 0.0;
                 for (k = 0; k < 3; k++)
                     a += R[3 * k + i] * jac[k * m->nv + p->joint_dof[3 * leg + j]];
-                J[3 * i + j] = a;
+                J[leg][3 * i + j] = a;
             }
-        for (i = 0; i < 3; i++) pn[i] = nz[NOISE_POSITION_STD] * rng_normal(&p->rng_noise);
-        for (i = 0; i < 3; i++) fn[i] = nz[NOISE_FORCE_STD] * rng_normal(&p->rng_noise);
-        fn[2] += nz[NOISE_FORCE_MEAN];
-        if (solve3(J, pn, dq) == 0)
+    }
+    for (leg = 0; leg < N_FEET; leg++) /* p = position_std N(0, 1) (4, 3), then f likewise */
+        for (i = 0; i < 3; i++) pn[leg][i] = nz[NOISE_POSITION_STD] * rng_normal(&p->rng_noise);
+    for (leg = 0; leg < N_FEET; leg++)
+        for (i = 0; i < 3; i++) fn[leg][i] = nz[NOISE_FORCE_STD] * rng_normal(&p->rng_noise);
+    for (leg = 0; leg < N_FEET; leg++) {
+        double dq[3];
+        fn[leg][2] += nz[NOISE_FORCE_MEAN];
+        if (solve3(J[leg], pn[leg], dq) == 0)
             for (i = 0; i < 3; i++) s[SENSORS_Q + 3 * leg + i] += dq[i];
         for (j = 0; j < 3; j++) {
             double a = 0.0;
-            for (i = 0; i < 3; i++) a += J[3 * i + j] * fn[i];
-            s[SENSORS_TAU + 3 * leg + j] -= a;
+            for (i = 0; i < 3; i++) a += J[leg][3 * i + j] * fn[leg][i];
+            s[SENSORS_TAU + 3 * leg + j] += -a;
         }
     }
 }
@@ -847,6 +941,7 @@ static int apply_parameters(ModelInstance* inst, Plant* p) {
         p->bias_next[k] = sen[PLANT_SENSORS_GYRO_BIAS] * rng_uniform(&p->rng_imu, -1.0, 1.0);
     for (k = 0; k < 3; k++)
         p->bias_next[3 + k] = sen[PLANT_SENSORS_ACCEL_BIAS] * rng_uniform(&p->rng_imu, -1.0, 1.0);
+    p->block_k = 0;
     p->noisy = nz[NOISE_POSITION_STD] > 0 || nz[NOISE_FORCE_STD] > 0 ||
                nz[NOISE_FORCE_MEAN] != 0;
     return 0;
