@@ -94,6 +94,8 @@ class FmuPlant:
         self._always = np.zeros(TRUTH_EXTRA.size, dtype=bool)
         self._always[TRUTH_EXTRA.slice("com")] = True
         self._always[TRUTH_EXTRA.slice("m_pyl")] = True
+        self._tau_measured = TRUTH_EXTRA.slice("tau_measured")
+        self._sensor_tau = SENSORS.slice("tau")
 
     def sensors(self) -> np.ndarray:
         self.fmu.get(self._sens, self._frame)
@@ -120,6 +122,8 @@ class FmuPlant:
         self.fmu.get(self._extra, self._extra_buf)
         if self._realistic:
             out[:] = self._extra_buf
+            if sensors is not None:  # what the controller read (the FMU's is the next frame)
+                out[self._tau_measured] = sensors[self._sensor_tau]
         else:
             out[self._always] = self._extra_buf[self._always]
         return False

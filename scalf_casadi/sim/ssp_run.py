@@ -44,7 +44,7 @@ def run_ssp_libcosim(ssp: Path | str, cfg: ScenarioConfig, duration: float | Non
     from scalf_casadi.fmu.build import controller_status_layout
     from scalf_casadi.fmu.ssp import CONTROLLER, PLANT
     from scalf_casadi.fmu.variables import ACTUATORS
-    from scalf_casadi.signals import COMMAND, TRUTH, TRUTH_EXTRA
+    from scalf_casadi.signals import COMMAND, SENSORS, TRUTH, TRUTH_EXTRA
     from scalf_casadi.sim.cosim import plant_is_realistic
 
     log_output_level(CosimLogLevel.WARNING)
@@ -64,6 +64,9 @@ def run_ssp_libcosim(ssp: Path | str, cfg: ScenarioConfig, duration: float | Non
     forces_r = _layout_refs(ex, ci, controller_status_layout())[:LOOP.slice("force_cmd_W").stop
                                                               - LOOP.slice("force_cmd_W").start]
     cmd_r = _layout_refs(ex, ci, COMMAND)
+    sens_tau_r = _layout_refs(ex, pi, SENSORS)[SENSORS.slice("tau")]
+    tau_meas = TRUTH_EXTRA.slice("tau_measured")
+    read_tau = np.full(tau_meas.stop - tau_meas.start, np.nan)  # what the controller read
     log = RunLog(capacity=n_ticks)
     meta = log.meta
     meta.update(nominal_height=cfg.controller.height, fell=False, fall_time_s=float("nan"),
@@ -87,6 +90,8 @@ def run_ssp_libcosim(ssp: Path | str, cfg: ScenarioConfig, duration: float | Non
         r_truth[:] = truth
         if realistic:
             r_extra[:] = extra
+            r_extra[tau_meas] = read_tau  # the plant's torque sensors of the step before
+            read_tau = np.asarray(obs.last_real_values(pi, sens_tau_r))
         else:
             r_extra[keep] = extra[keep]
         r_est[:] = obs.last_real_values(ci, est_r)

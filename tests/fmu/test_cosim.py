@@ -73,9 +73,11 @@ def test_scalf_cosim_writes_the_run_files(tmp_path, capsys, monkeypatch, fmu_opt
     assert "controller FMU doStep" in capsys.readouterr().out
 
 
-def test_cosim_refuses_a_disturbed_scenario():
-    from scalf_casadi.config import ConfigError
+def test_cosim_takes_every_shipped_scenario_and_refuses_injected_faults():
+    from scalf_casadi.config import ConfigError, scenario_names
     from scalf_casadi.sim.cosim import check_cosim_scenario
 
-    with pytest.raises(ConfigError, match="payload"):
-        check_cosim_scenario(load_scenario("payload"))
+    for name in scenario_names():
+        check_cosim_scenario(load_scenario(name))
+    with pytest.raises(ConfigError, match="faults"):
+        check_cosim_scenario(load_scenario("trot-in-place", ["faults.nan_burst_start=1.0"]))

@@ -64,7 +64,11 @@ def test_controller_table_is_made_of_the_layouts(tables):
 def test_plant_table(tables):
     t = tables["plant"]
     names = [b.layout.name for b in t.blocks]
-    assert names == ["plant_params", "actuators", "sensors", "truth"]
+    assert names == ["plant_params", "payload", "pendulum", "moving_load", "noise",
+                     "plant_actuators", "plant_sensors", "actuators", "external_wrench",
+                     "sensors", "truth", "truth_extra"]
+    assert t.block("external_wrench").causality == "input"
+    assert t.block("payload").causality == "parameter"
     assert t.block("sensors").causality == "output"
     assert t.block("truth").layout.size == TRUTH.size
     assert t.block("plant_params").layout.size == PLANT_PARAMS.size

@@ -293,12 +293,3 @@ def test_realistic_preset_switches_every_element_on():
     assert p.actuators.n_delay == 2
     dof = p.model.jnt_dofadr[p.model.joint("RR_hip_joint").id]
     assert p.model.dof_frictionloss[dof] > 0
-
-
-def test_the_plant_fmu_refuses_realistic_settings():
-    from scalf_casadi.fmu.build import build_plant_fmu
-
-    for plant in (dict(realism="realistic"), dict(actuators=dict(viscous_friction=1.0)),
-                  dict(sensors=dict(encoder_resolution=1e-4))):
-        with pytest.raises(ValueError, match="ideal plant only"):
-            build_plant_fmu(config_from_dict(dict(plant=plant)).plant)
