@@ -91,7 +91,7 @@ def cmd_fmu(args: argparse.Namespace) -> int:
             b = build_controller_fmu(cfg.controller, args.fmi, out_dir=out,
                                      robot=robot_description(cfg))
         else:
-            b = build_plant_fmu(cfg.plant, args.fmi, out_dir=out)
+            b = build_plant_fmu(cfg, args.fmi, out_dir=out)
     except CompilerNotFound as e:
         raise RunFailure(one_line(e)) from None
     except (RuntimeError, OSError) as e:

@@ -297,15 +297,10 @@ def plant_model_bytes(cfg: ScenarioConfig) -> bytes:
     """The compiled MuJoCo model of the scenario's plant as MJB bytes: the scene with the
     bodies its disturbances need (``plant.disturbances.build_model``, what ``scalf run``
     compiles), before any parameter is applied (the FMU applies them as the Python plant)."""
-    import mujoco
-
-    from scalf_casadi.plant.disturbances import Disturbances, build_model
+    from scalf_casadi.plant.disturbances import Disturbances, model_bytes
     from scalf_casadi.plant.scalf3 import scene_path
 
-    model = build_model(scene_path(cfg.plant.scene), Disturbances.from_scenario(cfg))
-    buf = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
-    mujoco.mj_saveModel(model, None, buf)
-    return buf.tobytes()
+    return model_bytes(scene_path(cfg.plant.scene), Disturbances.from_scenario(cfg))
 
 
 def numpy_random_dirs() -> tuple[Path, Path]:

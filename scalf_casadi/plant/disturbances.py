@@ -84,3 +84,14 @@ def build_model(scene: Path, dist: Disturbances) -> mujoco.MjModel:
         if len(key.qvel):
             key.qvel = [*key.qvel, *([0.0] * n_added)]
     return spec.compile()
+
+
+def model_bytes(scene: Path, dist: Disturbances) -> bytes:
+    """:func:`build_model`'s model as MJB bytes (``mj_saveModel``): what the plant FMU loads,
+    the model ``scalf run`` compiles, before any plant parameter is applied."""
+    import numpy as np
+
+    model = build_model(scene, dist)
+    buf = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
+    mujoco.mj_saveModel(model, None, buf)
+    return buf.tobytes()
