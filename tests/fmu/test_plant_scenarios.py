@@ -148,3 +148,22 @@ def test_the_seed_is_a_parameter(fmu_opt):
             fmu.do_step(0.0, 1e-3)
             frames.append(fmu.get(np.array(b.table.vrs("sensors", "gyro"), dtype=np.uint32)))
     assert np.array_equal(frames[0], frames[2]) and not np.array_equal(frames[0], frames[1])
+
+
+def _other_shipped():
+    from scalf_casadi.config import scenario_names
+
+    return [n for n in scenario_names() if n not in CASES]
+
+
+@pytest.mark.parametrize("name", _other_shipped())
+def test_every_other_shipped_scenario_cosimulates_like_scalf_run(name, fmu_opt):
+    """``scalf cosim --scenario NAME`` for the undisturbed trots (1.5 s each)."""
+    from scalf_casadi.sim.cosim import cosimulate
+    from scalf_casadi.sim.loop import simulate
+
+    cfg = load_scenario(name, ["duration=1.5"])
+    ref, log = simulate(cfg), cosimulate(cfg, 2, opt_level=fmu_opt)
+    assert not log.meta["fell"] and log.n == ref.n
+    np.testing.assert_allclose(log["truth_p_W"], ref["truth_p_W"], rtol=0, atol=TICK_TOL)
+    np.testing.assert_allclose(log["est_com"], ref["est_com"], rtol=0, atol=COM_TOL_M)
