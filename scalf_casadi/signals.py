@@ -46,5 +46,5 @@ TRUTH_EXTRA = Layout("truth_extra", [
     Field("gyro_bias", 3, "rad/s", "true gyro bias, B axes"),
     Field("accel_bias", 3, "m/s^2", "true accelerometer bias, B axes"),
 ])
-"""Ground truth only the Python plant knows (the plant FMU: the configured CoM, no payload, NaN
-for the rest); the last four blocks are filled only on a realistic plant."""
+"""Ground truth besides TRUTH, for the log only (the plant FMU outputs it too, block
+``truth_extra``); the loop logs the last four blocks only on a realistic plant."""
