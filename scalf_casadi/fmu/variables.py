@@ -88,9 +88,11 @@ MOVING_LOAD = Layout("moving_load", [
     Field("dwell", 1, "s", "rest at each waypoint"),
     Field("move_time", 1, "s", "minimum-jerk move between waypoints"),
     Field("n_waypoints", 1, "", "number of waypoints used (1..MAX_WAYPOINTS)"),
-    Field("waypoints", 2 * MAX_WAYPOINTS, "m", "waypoints [x0, y0, x1, y1, ...] of the load CoM, B"),
+    Field("waypoints", 2 * MAX_WAYPOINTS, "m",
+          "waypoints [x0, y0, x1, y1, ...] of the load CoM, B"),
 ])
-"""The load moved over the trunk of Sec. V-D (``config.MovingLoadConfig``; ``plant/moving_load.py``)."""
+"""The load moved over the trunk of Sec. V-D (``config.MovingLoadConfig``;
+``plant/moving_load.py``)."""
 
 NOISE = Layout("noise", [
     Field("position_std", 1, "m", "std of the foot-position noise per axis, B (Table 2)"),

@@ -211,8 +211,8 @@ def cosimulate(cfg: ScenarioConfig, fmi_version: int = 2, progress: bool = False
     h = 1.0 / cfg.controller.rate_hz
     n_ticks = int(round(cfg.duration / h))
     log = RunLog(capacity=n_ticks)
-    log.meta.update(backend="fmu", coupling=coupling, fmi_version=fmi_version, fmus=[str(cb.path), str(pb.path)],
-                    plant_realism=plant_is_realistic(cfg))
+    log.meta.update(backend="fmu", coupling=coupling, fmi_version=fmi_version,
+                    fmus=[str(cb.path), str(pb.path)], plant_realism=plant_is_realistic(cfg))
     solved_at = np.zeros(n_ticks, dtype=bool)
 
     def mark_solves(tick: Tick) -> None:
