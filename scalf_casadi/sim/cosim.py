@@ -10,8 +10,12 @@ provide stay NaN (``mpc_solve_us``: the MPC solve is inside the controller's doS
 channels). ``tick_us`` is the controller FMU's set + doStep + get, ``plant_us`` the plant's per
 physics step.
 
-Scenarios with disturbances, sensor noise or injected faults are refused: the plant FMU is the
-undisturbed robot.
+The plant FMU is built for the scenario (``fmu.build.build_plant_fmu``: the Python plant's own
+model assembly, every value a parameter), so every shipped scenario co-simulates: payload,
+pendulum impacts, moving load, Table 2 noise and the realistic actuation and sensing. Where the
+plant is deterministic the run is ``scalf run``'s tick for tick; the FMU's random draws are its
+own (same distributions, other samples). Injected faults (NaN bursts, dropouts, QP failures)
+are refused: the controller FMU rejects non-finite inputs and has no failure input.
 """
 
 from __future__ import annotations
@@ -47,16 +51,7 @@ class CosimTiming:
 
 
 def check_cosim_scenario(cfg: ScenarioConfig) -> None:
-    """Raise :class:`ConfigError` if the scenario needs what the plant FMU does not model."""
-    from scalf_casadi.plant.disturbances import Disturbances
-
-    dist = Disturbances.from_scenario(cfg)
-    if dist.edits_model or dist.has_payload or dist.has_moving_load or dist.has_pendulum:
-        raise ConfigError(f"scenario {cfg.name}: the plant FMU has no payload, pendulum or "
-                          "moving load; co-simulate an undisturbed scenario")
-    n = cfg.noise
-    if n.position_std or n.force_mean or n.force_std:
-        raise ConfigError(f"scenario {cfg.name}: the plant FMU has no sensor noise")
+    """Raise :class:`ConfigError` if the scenario needs what the co-simulation does not do."""
     f = getattr(cfg, "faults", None)
     if f is not None and (f.nan_burst_start >= 0 or f.dropout_start >= 0 or f.qp_failure_times):
         raise ConfigError(f"scenario {cfg.name}: faults are not injected in co-simulation")
@@ -66,11 +61,26 @@ def check_cosim_scenario(cfg: ScenarioConfig) -> None:
                           "plant steps")
 
 
+def plant_is_realistic(cfg: ScenarioConfig) -> bool:
+    """Whether the scenario's plant has actuator dynamics, joint friction or sensor errors
+    (``Scalf3Plant.realistic``)."""
+    from scalf_casadi.plant.actuators import has_dynamics
+    from scalf_casadi.plant.sensing import has_errors
+
+    a = cfg.plant.actuators
+    return (has_dynamics(a) or has_errors(cfg.plant.sensors) or a.coulomb_friction > 0
+            or a.viscous_friction > 0)
+
+
 class FmuPlant:
     """The plant FMU as a loop backend (:class:`~scalf_casadi.sim.closed_loop.PlantBackend`)."""
 
-    def __init__(self, fmu: FmuInstance, table, cfg: ScenarioConfig, h: float) -> None:
+    def __init__(self, fmu: FmuInstance, table, cfg: ScenarioConfig, h: float,
+                 held: np.ndarray | None = None) -> None:
         from scalf_casadi.signals import SENSORS, TRUTH, TRUTH_EXTRA
+
+        self._held = None if held is None else np.array(held, dtype=float)
+        """Jacobi coupling: the torques of the tick before (starting from ``held``)."""
 
         self.fmu, self.h, self.time = fmu, h, 0.0
         self._sens = np.array(table.vrs("sensors"), dtype=np.uint32)
@@ -78,8 +88,14 @@ class FmuPlant:
         self._tau = np.array(table.vrs("actuators"), dtype=np.uint32)
         self._frame = np.zeros(SENSORS.size)
         self._truth_buf = np.zeros(TRUTH.size)
-        self._com = np.asarray(cfg.plant.com_offset, dtype=float)[:2]
-        self._extra_com, self._extra_m = TRUTH_EXTRA.slice("com"), TRUTH_EXTRA.slice("m_pyl")
+        self._extra = np.array(table.vrs("truth_extra"), dtype=np.uint32)
+        self._extra_buf = np.zeros(TRUTH_EXTRA.size)
+        self._realistic = plant_is_realistic(cfg)
+        self._always = np.zeros(TRUTH_EXTRA.size, dtype=bool)
+        self._always[TRUTH_EXTRA.slice("com")] = True
+        self._always[TRUTH_EXTRA.slice("m_pyl")] = True
+        self._tau_measured = TRUTH_EXTRA.slice("tau_measured")
+        self._sensor_tau = SENSORS.slice("tau")
 
     def sensors(self) -> np.ndarray:
         self.fmu.get(self._sens, self._frame)
@@ -87,7 +103,11 @@ class FmuPlant:
 
     def advance(self, tau: np.ndarray, substeps: int) -> None:
         """One doStep of the tick ``h`` (whole multiples of the physics step)."""
-        self.fmu.set(self._tau, tau)
+        if self._held is not None:  # Jacobi: this tick's torques act in the next tick
+            self.fmu.set(self._tau, self._held)
+            self._held[:] = tau
+        else:
+            self.fmu.set(self._tau, tau)
         self.fmu.do_step(self.time, self.h)
         self.time = self.time + self.h
 
@@ -97,11 +117,16 @@ class FmuPlant:
         return self._truth_buf
 
     def extra_truth_into(self, out: np.ndarray, sensors: np.ndarray | None = None) -> bool:
-        """The configured CoM and no payload (the plant FMU has neither payload nor load):
-        constant (True)."""
-        out[self._extra_com] = self._com
-        out[self._extra_m] = 0.0
-        return True
+        """The FMU's ``truth_extra`` outputs: the true CoM and payload always, the actuator
+        torques, measured torques and IMU biases on a realistic plant (as the Python plant)."""
+        self.fmu.get(self._extra, self._extra_buf)
+        if self._realistic:
+            out[:] = self._extra_buf
+            if sensors is not None:  # what the controller read (the FMU's is the next frame)
+                out[self._tau_measured] = sensors[self._sensor_tau]
+        else:
+            out[self._always] = self._extra_buf[self._always]
+        return False
 
 
 class FmuController:
@@ -153,9 +178,18 @@ class FmuController:
         raise ConfigError("faults are not injected in co-simulation")
 
 
+COUPLINGS = ("gauss-seidel", "jacobi")
+
+
 def cosimulate(cfg: ScenarioConfig, fmi_version: int = 2, progress: bool = False,
-               opt_level: str | None = None) -> RunLog:
+               opt_level: str | None = None, coupling: str = "gauss-seidel") -> RunLog:
     """Build (or reuse) both FMUs for ``cfg`` and co-simulate ``cfg.duration`` seconds.
+
+    Args:
+        coupling: ``gauss-seidel`` (the controller steps first and its torques act in the
+            same tick: ``scalf run``'s loop) or ``jacobi`` (both step on the outputs of the
+            tick before, as libcosim's fixed-step algorithm does: the torques act one tick
+            later, starting from the controller FMU's initial outputs).
 
     Returns:
         The run's log; ``log.meta`` has ``fmi_version``, ``fmus`` (paths) and ``timing``
@@ -168,15 +202,17 @@ def cosimulate(cfg: ScenarioConfig, fmi_version: int = 2, progress: bool = False
     from scalf_casadi.fmu.build import build_controller_fmu, build_plant_fmu
     from scalf_casadi.kinematics.robot import robot_description
 
+    if coupling not in COUPLINGS:
+        raise ValueError(f"coupling {coupling!r} is not one of {COUPLINGS}")
     check_cosim_scenario(cfg)
     cb = build_controller_fmu(cfg.controller, fmi_version, opt_level=opt_level,
                               robot=robot_description(cfg))
-    pb = build_plant_fmu(cfg.plant, fmi_version, opt_level=opt_level)
+    pb = build_plant_fmu(cfg, fmi_version, opt_level=opt_level)
     h = 1.0 / cfg.controller.rate_hz
     n_ticks = int(round(cfg.duration / h))
     log = RunLog(capacity=n_ticks)
-    log.meta.update(backend="fmu", fmi_version=fmi_version, fmus=[str(cb.path), str(pb.path)],
-                    plant_realism=False)
+    log.meta.update(backend="fmu", coupling=coupling, fmi_version=fmi_version,
+                    fmus=[str(cb.path), str(pb.path)], plant_realism=plant_is_realistic(cfg))
     solved_at = np.zeros(n_ticks, dtype=bool)
 
     def mark_solves(tick: Tick) -> None:
@@ -192,6 +228,9 @@ def cosimulate(cfg: ScenarioConfig, fmi_version: int = 2, progress: bool = False
     try:
         ctrl_fmu.initialize()
         plant_fmu.initialize()
+        if coupling == "jacobi":
+            tau0 = ctrl_fmu.get(np.array(cb.table.vrs("actuators"), dtype=np.uint32))
+            plant = FmuPlant(plant_fmu, pb.table, cfg, h, held=tau0)
         run_loop(cfg, plant, FmuController(ctrl_fmu, cb.table, h), log, [mark_solves],
                  progress=f"{cfg.name} (FMI {fmi_version})" if progress else None,
                  substeps=round(h / cfg.plant.timestep), tick_s=h)
