@@ -168,9 +168,21 @@ class PlantConfig:
     sensors: SensorConfig = section(SensorConfig)
 
 
+ROBOT_NAMES: tuple[str, ...] = ("scalf3", *sorted(
+    d.name for d in MODEL_DIR.iterdir() if (d / "robot.toml").is_file()))
+"""``robot.name`` choices: Scalf-III and every ``models/<name>/robot.toml`` (a URDF quadruped
+of example-robot-data)."""
+
+
 @dataclass(frozen=True)
 class RobotConfig:
     """Which robot description the plant and the controller share."""
+
+    name: str = spec("scalf3", "the robot: 'scalf3' (Scalf-III, models/scalf3) or a quadruped "
+                     "of example-robot-data with a models/<name>/robot.toml; another robot fills "
+                     "plant.scene, the masses, controller.height, the gait timing and every gain "
+                     "scaled from Scalf-III's defaults (ROBOT_SCALING, robot_preset) unless set",
+                     choices=ROBOT_NAMES)
 
     variant: str = spec("simulation", "Scalf-III variant of Table 1: 'simulation' (trunk 300 kg, "
                         "legs 1 kg) or 'prototype' (trunk 275 kg, legs 15 kg; the controller "
@@ -773,6 +785,9 @@ def _build(cls: type, data: dict) -> Any:
 def _check_defaults(cfg: Any, prefix: str = "") -> None:
     """Check cross-field rules that single fields cannot express."""
     if isinstance(cfg, ScenarioConfig):
+        if cfg.robot.name != "scalf3" and cfg.robot.variant != "simulation":
+            raise ConfigError(f"robot.variant: {cfg.robot.variant!r} is a Scalf-III variant; "
+                              f"robot.name = {cfg.robot.name!r} allows only 'simulation'")
         _check_disturbances(cfg)
         _check_sensing(cfg)
         period = 1.0 / cfg.controller.rate_hz
@@ -878,6 +893,119 @@ VARIANT_PRESETS: dict[str, dict] = {
 """What ``robot.variant`` fills in (explicit keys win), like :data:`REALISM_PRESETS`."""
 
 
+SCALF3_HEIGHT = 0.70
+"""Scalf-III's nominal trunk height (controller.height's default), m: the length unit of the
+robot scaling."""
+SCALF3_MASS = 300.0
+"""The mass Scalf-III's controller assumes (controller.trunk_mass's default), kg: the mass unit."""
+SCALF3_LEG_MASS = 15.0
+"""Scalf-III's prototype leg (Table 1), kg: the swing gains' unit (they also run the 1 kg legs)."""
+
+ROBOT_SCALING: dict[str, tuple[float, float, float]] = {
+    # key: (power of the length ratio lam, of the mass ratio mu, of the leg-mass ratio mu_leg);
+    # dynamic similarity at equal Froude number: time ~ lam^0.5, force ~ mu, N/m ~ mu / lam.
+    "controller.gait.step_height": (1.0, 0, 0),
+    "controller.gait.contact_clearance": (1.0, 0, 0),
+    "controller.gait.contact_timeout": (0.5, 0, 0),
+    "controller.gait.strike_error": (0.5, 0, 0),
+    "controller.gait.strike_swing_min": (0.5, 0, 0),
+    "controller.gait.strike_remaining": (0.5, 0, 0),
+    "controller.mpc.fz_max": (0, 1, 0),
+    "controller.mpc.weights.p": (-2.0, 0, 0),
+    "controller.mpc.weights.omega": (1.0, 0, 0),
+    "controller.mpc.weights.v": (-1.0, 0, 0),
+    "controller.mpc.weights.force": (0, -2, 0),
+    "controller.swing.k_v": (0.5, 0, 0),
+    "controller.swing.kp": (-1.0, 0, 1),
+    "controller.swing.kd": (-0.5, 0, 1),
+    "controller.swing.cp_dead_zone": (0.5, 0, 0),
+    "controller.swing.i_limit": (1.0, 0, 0),
+    "controller.swing.i_error_max": (0.5, 0, 0),
+    "controller.stand.kp": (-1.0, 1, 0),
+    "controller.stand.kd": (-0.5, 1, 0),
+    "controller.stand.kp_rot": (1.0, 1, 0),
+    "controller.stand.kd_rot": (1.5, 1, 0),
+    "controller.estimator.velocity_gain": (-0.5, 0, 0),
+    "controller.estimator.height_gain": (-0.5, 0, 0),
+    "controller.com.k_dy": (0.5, 0, 0),
+    "controller.com.dead_zone": (0, 1, 0),
+    "controller.com.force_threshold": (0, 1, 0),
+    "controller.wrench.sigma_force": (0, 1, 0),
+    "controller.wrench.sigma_moment": (1.0, 1, 0),
+    "controller.wrench.q_mass": (0, 1, 0),
+    "controller.wrench.q_com": (1.0, 0, 0),
+    "controller.wrench.detect_mass": (0, 1, 0),
+    "controller.wrench.cusum_threshold": (0.5, 1, 0),
+    "controller.wrench.arm_sigma": (0, 1, 0),
+    "controller.wrench.load_sigma_mass": (0, 1, 0),
+    "controller.wrench.load_sigma_com": (1.0, 0, 0),
+    "controller.wrench.com_limit": (1.0, 0, 0),
+    "controller.payload_id.detect_mass": (0, 1, 0),
+    "controller.safety.damping": (1.5, 1, 0),
+}
+"""How each of Scalf-III's dimensional defaults scales to another robot (:func:`robot_preset`):
+value = default * lam**a * mu**b * mu_leg**c with lam = height / SCALF3_HEIGHT, mu = mass /
+SCALF3_MASS, mu_leg = leg mass / SCALF3_LEG_MASS. Dimensionless keys (friction, weights on
+angles, the paper's k_py, ...) are not scaled."""
+
+
+def _section_default(dotted: str) -> Any:
+    """Default of a dotted key of :class:`ScenarioConfig`."""
+    node: Any = ScenarioConfig()
+    for part in dotted.split("."):
+        node = getattr(node, part)
+    return node
+
+
+@functools.cache
+def robot_values(name: str) -> dict[str, Any]:
+    """``[values]`` of ``models/<name>/robot.toml``: each key's ``value`` (the sources stay in
+    the file; :func:`scalf_casadi.kinematics.robot.load_robot_spec` checks every entry has one)."""
+    data = tomllib.loads((MODEL_DIR / name / "robot.toml").read_text(encoding="utf-8"))
+    return {k: v["value"] for k, v in data["values"].items()}
+
+
+def robot_preset(name: str) -> dict:
+    """What ``robot.name`` fills in (explicit keys win), like :data:`VARIANT_PRESETS`.
+
+    Scalf-III: nothing. Another robot: its scene (``<name>/scene.xml``, generated from its URDF
+    by ``scripts/gen_robot_models.py``), the trunk mass of the plant, the total mass for the
+    single rigid body of the MPC with the legs' own dynamics removed (as the prototype variant),
+    its nominal height, gait frequency and cabin (``models/<name>/robot.toml``), the MPC step
+    (half a gait cycle over the horizon, as Scalf-III's 10 x 1/30 s at 1.5 Hz), and every gain of
+    :data:`ROBOT_SCALING` scaled from Scalf-III's defaults.
+    """
+    if name == "scalf3":
+        return {}
+    v = robot_values(name)
+    lam = v["height"] / SCALF3_HEIGHT
+    mu = v["total_mass"] / SCALF3_MASS
+    mu_leg = v["leg_mass"] / SCALF3_LEG_MASS
+    out: dict = {
+        "plant": {"scene": f"{name}/scene.xml", "trunk_mass": v["trunk_mass"]},
+        "payload": {"position": list(v["cabin"])},
+        "controller": {
+            "height": v["height"], "trunk_mass": v["total_mass"], "leg_dynamics": True,
+            "body_inertia": "robot",
+            "gait": {"frequency_hz": v["gait_frequency"]},
+            "mpc": {"dt": 1.0 / (2.0 * v["gait_frequency"] * _section_default(
+                "controller.mpc.horizon"))},
+            "payload_id": {"cabin_position": list(v["cabin"])},
+        },
+    }
+    for key, (a, b, c) in ROBOT_SCALING.items():
+        factor = lam ** a * mu ** b * mu_leg ** c
+        default = _section_default(key)
+        value = ([float(x) * factor for x in default] if isinstance(default, tuple)
+                 else float(default) * factor)
+        node = out
+        parts = key.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return out
+
+
 def _merge_defaults(data: dict, defaults: dict) -> None:
     """Fill the keys of ``defaults`` that ``data`` does not set (recursively, in place)."""
     for key, value in defaults.items():
@@ -890,8 +1018,8 @@ def _merge_defaults(data: dict, defaults: dict) -> None:
 
 
 def apply_presets(data: dict) -> dict:
-    """A copy of ``data`` with the ``plant.realism`` and ``robot.variant`` presets filled in
-    (explicit keys win)."""
+    """A copy of ``data`` with the ``plant.realism``, ``robot.variant`` and ``robot.name``
+    presets filled in (explicit keys win)."""
     import copy
 
     out = copy.deepcopy(data)
@@ -903,6 +1031,9 @@ def apply_presets(data: dict) -> dict:
     variant = robot.get("variant", "simulation") if isinstance(robot, dict) else "simulation"
     if isinstance(variant, str) and variant in VARIANT_PRESETS:
         _merge_defaults(out, VARIANT_PRESETS[variant])
+    name = robot.get("name", "scalf3") if isinstance(robot, dict) else "scalf3"
+    if isinstance(name, str) and name in ROBOT_NAMES:
+        _merge_defaults(out, robot_preset(name))
     return out  # an unknown realism or variant value is reported by _build with the choices
 
 

@@ -1,9 +1,18 @@
-"""Robot description of Scalf-III read from its MJCF with Pinocchio (the MJCF is the only source).
+"""Robot description read with Pinocchio: Scalf-III's MJCF, or the URDF of another quadruped.
 
-:func:`load_robot` builds the Pinocchio model of ``models/scalf3/scalf3.xml`` and reads from it, by
-name, everything the controller needs: trunk mass and inertia (Table 1: 300 kg, 1.36 x 0.57 m),
-leg masses (Table 1: 1 kg), the constant offsets of each leg chain (Table 1: links 0.045, 0.451 and
-0.405 m), the joint axes and ranges, and the foot-sphere radius. Nothing here is hard-coded.
+:func:`load_robot` builds the Pinocchio model of ``models/scalf3/scalf3.xml`` (the default) and
+reads from it, by name, everything the controller needs: trunk mass and inertia (Table 1: 300 kg,
+1.36 x 0.57 m), leg masses (Table 1: 1 kg), the constant offsets of each leg chain (Table 1: links
+0.045, 0.451 and 0.405 m), the joint axes and ranges, and the foot-sphere radius. Nothing here is
+hard-coded. With a :class:`RobotSpec` (``models/<name>/robot.toml``, :func:`load_robot_spec`) it
+reads a quadruped of example-robot-data from its URDF instead: the spec maps the URDF's link and
+joint names to ``conventions`` and gives the few values a URDF lacks, each with its source.
+
+URDF legs may carry fixed rotations between their joints (HyQ's joints all turn about their
+own z). They are folded into trunk-parallel frames: with ``C_j`` the rotation of joint ``j``'s
+frame at ``q = 0`` relative to B, ``C_j Rz(q) = R(C_j z, q) C_j``, so the chain below holds with
+axis ``a_j = C_j z_j`` and offsets rotated by ``C_j`` (exact; the MJCF of Scalf-III has
+``C_j = I``).
 
 Each leg is the chain (B = trunk frame, conventions.py)::
 
@@ -44,6 +53,110 @@ def _readonly(a, dtype=float) -> np.ndarray:
     out = np.array(a, dtype=dtype)
     out.setflags(write=False)
     return out
+
+
+ROBOTS_DIR_NAME = "cmeel.prefix/share/example-robot-data/robots"
+"""The robots folder inside the example-robot-data distribution (it ships data only)."""
+
+
+def example_robot_data_dir() -> Path:
+    """The example-robot-data robots folder (``import example_robot_data`` fails: data only)."""
+    import importlib.metadata
+
+    return Path(str(importlib.metadata.distribution("example-robot-data").locate_file(
+        ROBOTS_DIR_NAME)))
+
+
+def _value(table: dict, key: str, path: Path):
+    """``table[key]`` written as ``{value = ..., source = "..."}`` (a source is required)."""
+    entry = table.get(key)
+    if not isinstance(entry, dict) or "value" not in entry or not entry.get("source"):
+        raise ValueError(f"{path}: [values] {key} must be {{value = ..., source = \"...\"}}")
+    return entry["value"]
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """What ``models/<name>/robot.toml`` says of a URDF quadruped (see that file's comments).
+
+    Attributes:
+        name: the robot's name (``robot.name``), the folder under ``models/``.
+        urdf: absolute path of the URDF (in example-robot-data).
+        trunk_link: the URDF link of the trunk (the frame B).
+        leg_prefix: URDF prefix of each leg, ``conventions.LEGS`` order.
+        joint_patterns: three joint-name patterns with ``{leg}`` (hip ab/ad, thigh, calf).
+        foot_pattern: the foot link's name pattern with ``{leg}`` (a sphere centred on it).
+        locked_joints: URDF joints locked at 0 (an arm carried as a rigid load).
+        torque_limits: (3,) hip, thigh, calf torque limit, N m (None: the URDF's effort).
+        armature: (3,) reflected rotor inertia of hip, thigh, calf, kg m^2.
+        damping: (3,) joint damping of hip, thigh, calf in the MuJoCo model, N m s/rad.
+        trunk_box: (3,) full size of the trunk collision box, B axes, m.
+        foot_radius: radius of the foot spheres, m (None: the URDF's foot collision sphere).
+        values: every ``[values]`` entry's value by key (nominal height, gait frequency, ...).
+        sources: the source of every ``[values]`` entry.
+    """
+
+    name: str
+    urdf: Path
+    trunk_link: str
+    leg_prefix: tuple[str, ...]
+    joint_patterns: tuple[str, ...]
+    foot_pattern: str
+    locked_joints: tuple[str, ...]
+    torque_limits: tuple[float, ...] | None
+    armature: tuple[float, ...]
+    damping: tuple[float, ...]
+    trunk_box: tuple[float, ...]
+    foot_radius: float | None
+    values: dict = field(compare=False, hash=False)
+    sources: dict = field(compare=False, hash=False)
+
+    def joint_name(self, leg: int, joint: int) -> str:
+        """URDF name of joint ``joint`` (0 hip, 1 thigh, 2 calf) of leg ``leg``."""
+        return self.joint_patterns[joint].format(leg=self.leg_prefix[leg])
+
+    def foot_link(self, leg: int) -> str:
+        """URDF name of the foot link of leg ``leg``."""
+        return self.foot_pattern.format(leg=self.leg_prefix[leg])
+
+
+def robot_names() -> tuple[str, ...]:
+    """Robots with a ``models/<name>/robot.toml`` (besides ``scalf3``, which has its MJCF)."""
+    return tuple(sorted(p.parent.name for p in config.MODEL_DIR.glob("*/robot.toml")))
+
+
+@functools.lru_cache(maxsize=16)
+def load_robot_spec(name: str) -> RobotSpec:
+    """Read ``models/<name>/robot.toml``.
+
+    Raises:
+        ValueError: no such robot, or an entry is missing or has no source.
+    """
+    import tomllib
+
+    path = config.MODEL_DIR / name / "robot.toml"
+    if not path.is_file():
+        raise ValueError(f"robot {name!r}: no {path} (robots: {', '.join(robot_names())})")
+    data = tomllib.loads(path.read_text(encoding="utf-8"))
+    names, values = data["names"], data["values"]
+    limits = values.get("torque_limits")
+    return RobotSpec(
+        name=name,
+        urdf=example_robot_data_dir() / data["urdf"],
+        trunk_link=names["trunk"],
+        leg_prefix=tuple(names["legs"][leg] for leg in conventions.LEGS),
+        joint_patterns=tuple(names["joints"]),
+        foot_pattern=names["foot"],
+        locked_joints=tuple(names.get("locked", ())),
+        torque_limits=None if limits is None else tuple(_value(values, "torque_limits", path)),
+        armature=tuple(_value(values, "armature", path)),
+        damping=tuple(_value(values, "damping", path)),
+        trunk_box=tuple(_value(values, "trunk_box", path)),
+        foot_radius=(float(_value(values, "foot_radius", path)) if "foot_radius" in values
+                     else None),
+        values={k: _value(values, k, path) for k in values},
+        sources={k: values[k]["source"] for k in values},
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -316,12 +429,6 @@ def _frame_id(model: pin.Model, name: str, kind) -> int:
     raise ValueError(f"the MJCF has no {kind} frame {name!r}")
 
 
-def _translation_checked(placement: pin.SE3, what: str) -> np.ndarray:
-    if not np.allclose(placement.rotation, np.eye(3), atol=_ATOL_STRUCTURE):
-        raise NotImplementedError(f"{what} has a fixed rotation; the leg chain assumes none")
-    return np.array(placement.translation)
-
-
 def _foot_radius(model: pin.Model, mjcf_path: Path, foot_frames: list[int]) -> float:
     """Radius of the foot collision spheres (geoms named like the foot sites), all equal."""
     geom = pin.buildGeomFromMJCF(model, str(mjcf_path), pin.GeometryType.COLLISION)
@@ -367,44 +474,110 @@ def _torque_limits(mjcf_path: Path) -> np.ndarray:
     return np.array([by_joint[j] for j in conventions.JOINT_NAMES])
 
 
-def load_robot(mjcf_path: str | Path | None = None) -> RobotDescription:
+def load_robot(mjcf_path: str | Path | None = None,
+               spec: RobotSpec | None = None) -> RobotDescription:
     """Build the Pinocchio model of the robot and read its description.
 
     Args:
         mjcf_path: MJCF file of the robot (no floor needed); default ``models/scalf3/scalf3.xml``.
+        spec: a URDF quadruped instead (``models/<name>/robot.toml``); ``mjcf_path`` is then
+            ignored.
 
     Returns:
         The :class:`RobotDescription`.
 
     Raises:
-        ValueError: a joint, body or site named in ``conventions`` is missing.
-        NotImplementedError: a leg has fixed rotations or a non-revolute joint.
+        ValueError: a joint, body or site named in ``conventions`` (or the spec) is missing.
+        NotImplementedError: a leg has a non-revolute joint or joints beyond three.
     """
+    if spec is not None:
+        return _load_urdf(spec)
     path = Path(mjcf_path) if mjcf_path is not None else DEFAULT_MJCF
     model = pin.buildModelFromMJCF(str(path))
-    data = model.createData()
-    pin.forwardKinematics(model, data, pin.neutral(model))
-
     root = _joint_id(model, _ROOT_JOINT)
     trunk_frame = model.frames[_frame_id(model, _TRUNK_BODY, pin.FrameType.BODY)]
     if trunk_frame.parentJoint != root:
         raise ValueError("the trunk body must carry the free joint 'root'")
-    trunk = model.inertias[root]
-
-    L = conventions.N_LEGS
-    n = len(conventions.JOINTS_PER_LEG)
+    L, n = conventions.N_LEGS, len(conventions.JOINTS_PER_LEG)
     jids = [[_joint_id(model, name) for name in conventions.JOINT_NAMES[n * k:n * (k + 1)]]
             for k in range(L)]
     foot_frames = [_frame_id(model, n, pin.FrameType.OP_FRAME) for n in conventions.FOOT_NAMES]
+    return _describe(model, path, root, jids, foot_frames,
+                     foot_radius=lambda: _foot_radius(model, path, foot_frames),
+                     torque_limits=_torque_limits(path), armature=None)
 
+
+def _load_urdf(spec: RobotSpec) -> RobotDescription:
+    """:func:`load_robot` of a URDF quadruped (free-flyer ``root_joint``, arm joints locked)."""
+    full = pin.buildModelFromUrdf(str(spec.urdf), pin.JointModelFreeFlyer())
+    if spec.locked_joints:
+        locked = [_joint_id(full, j) for j in spec.locked_joints]
+        model = pin.buildReducedModel(full, locked, pin.neutral(full))
+    else:
+        model = full
+    root = _joint_id(model, "root_joint")
+    trunk = _frame_id(model, spec.trunk_link, pin.FrameType.BODY)
+    if model.frames[trunk].parentJoint != root or not np.allclose(
+            model.frames[trunk].placement.homogeneous, np.eye(4), atol=_ATOL_STRUCTURE):
+        raise ValueError(f"{spec.urdf}: the trunk link {spec.trunk_link!r} must be the root "
+                         "joint's frame")
+    L = conventions.N_LEGS
+    jids = [[_joint_id(model, spec.joint_name(k, j)) for j in range(3)] for k in range(L)]
+    foot_frames = [_frame_id(model, spec.foot_link(k), pin.FrameType.BODY) for k in range(L)]
+    if spec.torque_limits is not None:
+        limits = np.tile(np.asarray(spec.torque_limits, dtype=float), L)
+    else:
+        limits = np.array([model.effortLimit[model.idx_vs[j]] for row in jids for j in row])
+    armature = np.tile(np.asarray(spec.armature, dtype=float), (L, 1))
+    return _describe(model, spec.urdf, root, jids, foot_frames,
+                     foot_radius=lambda: (spec.foot_radius if spec.foot_radius is not None
+                                          else _urdf_foot_radius(spec)), torque_limits=limits,
+                     armature=armature)
+
+
+def _urdf_foot_radius(spec: RobotSpec) -> float:
+    """Radius of the URDF's foot collision spheres (centred on the foot links), all equal."""
+    import xml.etree.ElementTree as ET
+
+    links = {l.get("name"): l for l in ET.parse(spec.urdf).getroot().iter("link")}
+    radii = []
+    for k in range(conventions.N_LEGS):
+        name = spec.foot_link(k)
+        spheres = [c for c in links[name].findall("collision")
+                   if c.find("geometry/sphere") is not None]
+        if len(spheres) != 1:
+            raise ValueError(f"{spec.urdf}: link {name} needs one collision sphere")
+        origin = spheres[0].find("origin")
+        xyz = [float(v) for v in (origin.get("xyz", "0 0 0").split() if origin is not None
+                                  else [0, 0, 0])]
+        if max(abs(v) for v in xyz) > _ATOL_STRUCTURE:
+            raise ValueError(f"{spec.urdf}: the foot sphere of {name} is not centred on it")
+        radii.append(float(spheres[0].find("geometry/sphere").get("radius")))
+    if max(radii) - min(radii) > _ATOL_STRUCTURE:
+        raise ValueError(f"{spec.urdf}: foot spheres have different radii {radii}")
+    return radii[0]
+
+
+def _describe(model: pin.Model, path: Path, root: int, jids: list[list[int]],
+              foot_frames: list[int], foot_radius, torque_limits: np.ndarray,
+              armature: np.ndarray | None) -> RobotDescription:
+    """The :class:`RobotDescription` of a loaded model (legs ``jids`` in ``conventions`` order),
+    fixed rotations folded into trunk-parallel frames (module docstring)."""
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    trunk = model.inertias[root]
+    L = conventions.N_LEGS
     hip = np.zeros((L, 3))
     offsets = np.zeros((3, L, 3))  # hip->thigh, thigh->calf, calf->foot
     axes = np.zeros((L, 3, 3))
     leg_masses = np.zeros(L)
+    link_coms = np.zeros((L, 3, 3))
+    link_inertias = np.zeros((L, 3, 3, 3))
     for k in range(L):
         leg = conventions.LEGS[k]
         chain = list(jids[k])
         parents = [root] + chain[:2]
+        C = np.eye(3)  # rotation of the current joint frame (at q = 0) relative to B
         for j, (jid, parent) in enumerate(zip(chain, parents)):
             name = model.names[jid]
             if model.parents[jid] != parent:
@@ -414,16 +587,20 @@ def load_robot(mjcf_path: str | Path | None = None) -> RobotDescription:
             S = np.array(data.joints[jid].S).reshape(6)  # [linear; angular]
             if np.linalg.norm(S[:3]) > _ATOL_STRUCTURE or abs(np.linalg.norm(S[3:]) - 1) > 1e-12:
                 raise NotImplementedError(f"joint {name} is not a revolute joint")
-            axes[k, j] = S[3:]
-            t = _translation_checked(model.jointPlacements[jid], f"joint {name}")
+            t, C_next = _placement_folded(model.jointPlacements[jid], C)
             if j == 0:
                 hip[k] = t
             else:
                 offsets[j - 1, k] = t
+            C = C_next
+            axes[k, j] = _rotate(C, S[3:])
+            inertia = model.inertias[jid]
+            link_coms[k, j] = _rotate(C, np.array(inertia.lever))
+            link_inertias[k, j] = _rotate_inertia(C, np.array(inertia.inertia))
         foot = model.frames[foot_frames[k]]
         if foot.parentJoint != chain[2]:
-            raise ValueError(f"site {leg}_foot is not on the calf of leg {leg}")
-        offsets[2, k] = _translation_checked(foot.placement, f"site {leg}_foot")
+            raise ValueError(f"the foot of leg {leg} is not on its calf")
+        offsets[2, k], _ = _placement_folded(foot.placement, C)
         # mass of every joint subtree of the leg (its links and anything fixed to them)
         leg_joints = [i for i in range(1, model.njoints) if _is_in_subtree(model, i, chain[0])]
         if set(leg_joints) != set(chain):
@@ -431,10 +608,13 @@ def load_robot(mjcf_path: str | Path | None = None) -> RobotDescription:
         leg_masses[k] = sum(model.inertias[i].mass for i in chain)
 
     qi = [[model.idx_qs[j] for j in row] for row in jids]
+    vi = [[model.idx_vs[j] for j in row] for row in jids]
     lower = np.array(model.lowerPositionLimit)[qi]
     upper = np.array(model.upperPositionLimit)[qi]
     inertia = np.array(trunk.inertia)
     total = sum(model.inertias[i].mass for i in range(1, model.njoints))
+    if armature is None:
+        armature = np.array(model.armature)[vi]
     return RobotDescription(
         mjcf_path=path.resolve(),
         model=model,
@@ -444,8 +624,8 @@ def load_robot(mjcf_path: str | Path | None = None) -> RobotDescription:
         trunk_inertia_diag=_readonly(np.diag(inertia)),
         leg_masses=_readonly(leg_masses),
         total_mass=float(total),
-        foot_radius=_foot_radius(model, path, foot_frames),
-        torque_limits=_readonly(_torque_limits(path)),
+        foot_radius=foot_radius(),
+        torque_limits=_readonly(torque_limits),
         hip_positions_B=_readonly(hip),
         hip_to_thigh=_readonly(offsets[0]),
         thigh_to_calf=_readonly(offsets[1]),
@@ -454,15 +634,43 @@ def load_robot(mjcf_path: str | Path | None = None) -> RobotDescription:
         joint_lower=_readonly(lower),
         joint_upper=_readonly(upper),
         q_index=_readonly(qi, dtype=int),
-        v_index=_readonly([[model.idx_vs[j] for j in row] for row in jids], dtype=int),
+        v_index=_readonly(vi, dtype=int),
         link_masses=_readonly([[model.inertias[j].mass for j in row] for row in jids]),
-        link_coms=_readonly([[model.inertias[j].lever for j in row] for row in jids]),
-        link_inertias=_readonly([[model.inertias[j].inertia for j in row] for row in jids]),
-        armature=_readonly(np.array(model.armature)[[[model.idx_vs[j] for j in row]
-                                                      for row in jids]]),
+        link_coms=_readonly(link_coms),
+        link_inertias=_readonly(link_inertias),
+        armature=_readonly(armature),
         _data=data,
         _foot_frames=tuple(foot_frames),
     )
+
+
+def _is_identity(C: np.ndarray) -> bool:
+    return bool(np.array_equal(C, np.eye(3)))
+
+
+def _rotate(C: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``C v`` (exactly ``v`` when C is the identity: Scalf-III's numbers stay bit for bit)."""
+    return np.array(v, dtype=float) if _is_identity(C) else C @ v
+
+
+def _rotate_inertia(C: np.ndarray, I: np.ndarray) -> np.ndarray:
+    return np.array(I, dtype=float) if _is_identity(C) else C @ I @ C.T
+
+
+def _placement_folded(placement: pin.SE3, C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Translation of a fixed placement in trunk-parallel axes, and the frame rotation after it.
+
+    Args:
+        placement: the placement relative to the parent joint frame.
+        C: (3, 3) rotation of the parent joint frame at q = 0 relative to B.
+    Returns:
+        ``(C t, C R)``; exactly ``(t, C)`` when both rotations are the identity.
+    """
+    t = np.array(placement.translation)
+    R = np.array(placement.rotation)
+    if np.allclose(R, np.eye(3), atol=_ATOL_STRUCTURE):
+        return _rotate(C, t), C
+    return _rotate(C, t), C @ R
 
 
 def robot_mjcf_of_scene(scene: str | Path) -> Path:
@@ -489,10 +697,19 @@ def _load_robot_cached(path: Path) -> RobotDescription:
 
 
 def robot_description(cfg: config.ScenarioConfig) -> RobotDescription:
-    """The robot description the controller of a scenario uses: the robot MJCF that the
-    plant's scene (``plant.scene``, set by the ``robot.variant`` preset) includes, so plant and
-    controller read the same file. Cached per file."""
+    """The robot description the controller of a scenario uses. Scalf-III (``robot.name =
+    "scalf3"``): the robot MJCF that the plant's scene (``plant.scene``, set by the
+    ``robot.variant`` preset) includes, so plant and controller read the same file. Another
+    robot: its URDF through ``models/<name>/robot.toml`` (the plant's MJCF is generated from the
+    same URDF, :mod:`scalf_casadi.plant.urdf_model`). Cached per file."""
+    if cfg.robot.name != "scalf3":
+        return _load_spec_robot_cached(cfg.robot.name)
     return _load_robot_cached(robot_mjcf_of_scene(cfg.plant.scene))
+
+
+@functools.lru_cache(maxsize=8)
+def _load_spec_robot_cached(name: str) -> RobotDescription:
+    return load_robot(spec=load_robot_spec(name))
 
 
 def _is_in_subtree(model: pin.Model, joint: int, root: int) -> bool:

@@ -99,7 +99,8 @@ class Scalf3Plant:
         m.opt.timestep = cfg.timestep
         self.trunk_id = m.body("trunk").id
         m.body_mass[self.trunk_id] = cfg.trunk_mass
-        m.body_ipos[self.trunk_id] = np.asarray(cfg.com_offset)
+        # plant.com_offset moves the model's trunk CoM (Scalf-III's is at the trunk centre)
+        m.body_ipos[self.trunk_id] = m.body_ipos[self.trunk_id] + np.asarray(cfg.com_offset)
         # The compiler marked the trunk's inertial frame as coincident with the body frame
         # (ipos = 0) and MuJoCo then skips ipos: clear the flag or the offset is ignored.
         m.body_sameframe[self.trunk_id] = 0
@@ -172,8 +173,9 @@ class Scalf3Plant:
         """The plant of a scenario: ``cfg.plant``, its disturbances, noise seeded by ``seed``."""
         plant = cls(cfg.plant, Disturbances.from_scenario(cfg), seed=cfg.seed)
         # The paper's simulation model neglects the legs' mass (Sec. II): its CoM is the trunk's.
-        # The prototype's 4 x 15 kg legs are part of the robot whose CoM is to be found.
-        plant.legs_in_com_truth = cfg.robot.variant == "prototype"
+        # The prototype's 4 x 15 kg legs are part of the robot whose CoM is to be found, and so
+        # are the legs of every URDF robot (robot.name; 15-55 % of their mass).
+        plant.legs_in_com_truth = cfg.robot.variant == "prototype" or cfg.robot.name != "scalf3"
         return plant
 
     @property

@@ -30,7 +30,7 @@ from scalf_casadi.config import ScenarioConfig
 from scalf_casadi.plant.faults import inject_sensor_faults
 from scalf_casadi.sim.channels import LOOP, ROW
 from scalf_casadi.sim.command import CommandSchedule
-from scalf_casadi.sim.exits import has_fallen
+from scalf_casadi.sim.exits import fall_height, has_fallen
 from scalf_casadi.sim.log import RunLog
 
 CHECKPOINT_S = 2.0
@@ -161,6 +161,7 @@ def run_loop(cfg: ScenarioConfig, plant: PlantBackend, controller: ControllerBac
     """
     substeps = substeps or substeps_of(cfg)
     dt_ctrl = tick_s or substeps * cfg.plant.timestep
+    h_fall = fall_height(cfg.controller.height)
     n_ticks = int(round(cfg.duration / dt_ctrl))
     meta = log.meta if log is not None else (meta if meta is not None else {})
     meta.update(nominal_height=cfg.controller.height, fell=False, fall_time_s=float("nan"),
@@ -240,7 +241,7 @@ def run_loop(cfg: ScenarioConfig, plant: PlantBackend, controller: ControllerBac
                 checkpoint(log)
             if bar is not None and k % 200 == 0:
                 bar.update(200 if k else 1)
-            if has_fallen(truth):
+            if has_fallen(truth, h_fall):
                 meta.update(fell=True, fall_time_s=t_end)
                 break
             if stopped:

@@ -32,7 +32,10 @@ import numpy as np
 from scalf_casadi.signals import TRUTH
 
 FALL_HEIGHT_M = 0.35
-"""A trunk centre below this height counts as a fall, m."""
+"""A trunk centre below this height counts as a fall, m (Scalf-III: half its 0.70 m nominal
+height; :func:`fall_height` scales it to another robot's ``controller.height``)."""
+FALL_HEIGHT_FRACTION = 0.5
+"""A trunk centre below this fraction of the nominal height counts as a fall."""
 FALL_TILT_RAD = float(np.deg2rad(45.0))
 """A roll or pitch beyond this counts as a fall, rad."""
 
@@ -40,12 +43,18 @@ _HEIGHT, _ROLL = TRUTH.index("height"), TRUTH.slice("rpy").start
 _CONTACT = TRUTH.index("trunk_contact")
 
 
-def has_fallen(truth) -> bool:
+def fall_height(nominal_height: float) -> float:
+    """Fall height of a robot of nominal trunk height ``nominal_height`` (m), m."""
+    return FALL_HEIGHT_FRACTION * nominal_height
+
+
+def has_fallen(truth, height: float = FALL_HEIGHT_M) -> bool:
     """Whether the robot has fallen, from the ground truth ``truth`` (TRUTH.size,; an array or
     a list of floats in that layout): trunk centre
-    below FALL_HEIGHT_M, |roll| or |pitch| beyond FALL_TILT_RAD, or the trunk on the floor."""
+    below ``height`` (default FALL_HEIGHT_M, Scalf-III's; see :func:`fall_height`), |roll| or
+    |pitch| beyond FALL_TILT_RAD, or the trunk on the floor."""
     h, roll, pitch, contact = (truth[_HEIGHT], truth[_ROLL], truth[_ROLL + 1], truth[_CONTACT])
-    return bool(h < FALL_HEIGHT_M or abs(roll) > FALL_TILT_RAD or abs(pitch) > FALL_TILT_RAD
+    return bool(h < height or abs(roll) > FALL_TILT_RAD or abs(pitch) > FALL_TILT_RAD
                 or contact > 0.5)
 
 SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
