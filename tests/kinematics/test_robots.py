@@ -1,0 +1,215 @@
+"""The URDF quadrupeds of example-robot-data (``robot.name``): Pinocchio on the URDF, MuJoCo on the
+generated MJCF and the CasADi leg kinematics agree (masses, feet, foot Jacobians at random poses,
+1e-9), the committed models are the generator's output, and ``robot.toml`` holds the URDF's
+masses and a source for every value.
+
+The same checks as tests/kinematics/test_model_agreement.py (Scalf-III's MJCF on both sides), with
+the URDF's names on the Pinocchio side and ``conventions`` names on the MuJoCo side.
+"""
+
+from __future__ import annotations
+
+import tomllib
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+from numpy.testing import assert_allclose
+
+from scalf_casadi import config, conventions
+from scalf_casadi.kinematics.leg import leg_kinematics_function
+from scalf_casadi.kinematics.robot import (RobotDescription, load_robot, load_robot_spec,
+                                           robot_description, robot_names)
+from scalf_casadi.plant.urdf_model import robot_mjcf, scene_mjcf
+
+N_SAMPLES = 25
+TOL = 1e-9
+ROBOTS = robot_names()
+
+
+def test_the_issue_robots_are_there():
+    assert {"hyq", "b1", "b1-z1", "go2"} <= set(ROBOTS)
+    assert set(config.ROBOT_NAMES) == {"scalf3", *ROBOTS}
+
+
+@pytest.fixture(scope="module", params=ROBOTS)
+def name(request) -> str:
+    return request.param
+
+
+@pytest.fixture(scope="module")
+def robot(name) -> RobotDescription:
+    return load_robot(spec=load_robot_spec(name))
+
+
+@pytest.fixture(scope="module")
+def mj_model(name) -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_path(str(config.MODEL_DIR / name / "scene.xml"))
+
+
+@pytest.fixture(scope="module")
+def samples(robot) -> np.ndarray:
+    """(N_SAMPLES, 12) joint angles drawn uniformly inside the joint ranges."""
+    rng = np.random.default_rng(20261215)
+    lo, hi = robot.joint_lower.reshape(-1), robot.joint_upper.reshape(-1)
+    return rng.uniform(lo, hi, size=(N_SAMPLES, conventions.N_JOINTS))
+
+
+def _mj_set_legs(m: mujoco.MjModel, d: mujoco.MjData, q12: np.ndarray) -> None:
+    d.qpos[:] = m.qpos0
+    adr = m.jnt_qposadr[m.joint("root").id]
+    d.qpos[adr:adr + 7] = [0, 0, 0, 1, 0, 0, 0]
+    for joint, q in zip(conventions.JOINT_NAMES, q12):
+        d.qpos[m.jnt_qposadr[m.joint(joint).id]] = q
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+
+
+def test_committed_models_are_the_generators_output(name, robot):
+    spec = load_robot_spec(name)
+    for fname, text in (("robot.xml", robot_mjcf(spec, robot)),
+                        ("scene.xml", scene_mjcf(spec, robot))):
+        committed = (config.MODEL_DIR / name / fname).read_text(encoding="utf-8")
+        assert committed == text, f"models/{name}/{fname}: run scripts/gen_robot_models.py"
+
+
+def test_robot_toml_values_have_sources_and_the_urdf_masses(name, robot):
+    data = tomllib.loads((config.MODEL_DIR / name / "robot.toml").read_text(encoding="utf-8"))
+    for key, entry in data["values"].items():
+        assert set(entry) == {"value", "source"} and entry["source"].strip(), key
+        assert entry["source"].split(":")[0] in ("URDF", "chosen") or "MJCF" in entry["source"]
+    v = config.robot_values(name)
+    assert v["trunk_mass"] == pytest.approx(robot.trunk_mass, abs=1e-6)
+    assert v["leg_mass"] == pytest.approx(robot.leg_mass, abs=1e-6)
+    assert v["total_mass"] == pytest.approx(robot.total_mass, abs=1e-6)
+    full = pin.buildModelFromUrdf(str(robot.mjcf_path), pin.JointModelFreeFlyer())
+    assert robot.total_mass == pytest.approx(sum(i.mass for i in full.inertias), abs=1e-9)
+
+
+def test_masses_and_inertias_agree(robot, mj_model, name):
+    m, pm = mj_model, robot.model
+    spec = load_robot_spec(name)
+    pairs = [("trunk", pm.getJointId("root_joint"))]
+    for k, leg in enumerate(conventions.LEGS):
+        for j, kind in enumerate(conventions.JOINTS_PER_LEG):
+            pairs.append((f"{leg}_{kind}", pm.getJointId(spec.joint_name(k, j))))
+    for body, jid in pairs:
+        b = m.body(body).id
+        inertia = pm.inertias[jid]
+        assert m.body_mass[b] == pytest.approx(inertia.mass, abs=TOL), body
+        assert_allclose(m.body_ipos[b], inertia.lever, atol=TOL, err_msg=body)
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, m.body_iquat[b])
+        R = R.reshape(3, 3)
+        assert_allclose(R @ np.diag(m.body_inertia[b]) @ R.T, inertia.inertia, atol=TOL,
+                        err_msg=body)
+    assert m.nbody - 1 == len(pairs)  # world + the trunk and twelve links, nothing else
+    assert float(np.sum(m.body_mass)) == pytest.approx(robot.total_mass, abs=TOL)
+
+
+def test_joint_ranges_and_torque_limits_agree(robot, mj_model):
+    for k, joint in enumerate(conventions.JOINT_NAMES):
+        rng = mj_model.jnt_range[mj_model.joint(joint).id]
+        assert rng[0] == pytest.approx(robot.joint_lower.reshape(-1)[k], abs=TOL)
+        assert rng[1] == pytest.approx(robot.joint_upper.reshape(-1)[k], abs=TOL)
+        ctrl = mj_model.actuator_ctrlrange[mj_model.actuator(conventions.ACTUATOR_NAMES[k]).id]
+        assert_allclose(ctrl, [-robot.torque_limits[k], robot.torque_limits[k]], atol=TOL)
+
+
+def test_foot_positions_and_jacobians_agree_with_mujoco(robot, mj_model, samples):
+    m = mj_model
+    d = mujoco.MjData(m)
+    jacp = np.zeros((3, m.nv))
+    worst_p = worst_J = 0.0
+    for q12 in samples:
+        _mj_set_legs(m, d, q12)
+        p_pin = robot.foot_positions_B(q12)
+        J_pin = robot.foot_jacobians_B(q12)
+        for k, foot in enumerate(conventions.FOOT_NAMES):
+            site = m.site(foot).id
+            mujoco.mj_jacSite(m, d, jacp, None, site)
+            cols = [m.jnt_dofadr[m.joint(n).id] for n in conventions.JOINT_NAMES[3 * k:3 * k + 3]]
+            worst_p = max(worst_p, np.abs(d.site_xpos[site] - p_pin[k]).max())
+            worst_J = max(worst_J, np.abs(jacp[:, cols] - J_pin[k]).max())
+            assert mj_model.geom_size[m.geom(foot).id][0] == pytest.approx(robot.foot_radius)
+    assert worst_p < TOL, worst_p
+    assert worst_J < TOL, worst_J
+
+
+def test_casadi_leg_kinematics_agrees_with_pinocchio(robot, samples, name):
+    """The folded trunk-parallel chain (HyQ's joints turn about rotated z axes) is exact."""
+    f = leg_kinematics_function(robot)
+    model, data = robot.model, robot.model.createData()
+    spec = load_robot_spec(name)
+    calves = [model.getJointId(spec.joint_name(k, 2)) for k in range(conventions.N_LEGS)]
+    for q12 in samples:
+        p, J, Jw = (np.array(x) for x in f(q12))
+        assert_allclose(p.reshape(4, 3), robot.foot_positions_B(q12), rtol=0, atol=TOL)
+        assert_allclose(J.reshape(4, 3, 3), robot.foot_jacobians_B(q12), rtol=0, atol=TOL)
+        pin.computeJointJacobians(model, data, robot._q_full(q12))
+        for k, jid in enumerate(calves):
+            J6 = pin.getJointJacobian(model, data, jid, pin.LOCAL_WORLD_ALIGNED)
+            assert_allclose(Jw[3 * k:3 * k + 3], J6[3:6, robot.v_index[k]], rtol=0, atol=TOL)
+
+
+def test_leg_ik_round_trip(robot, samples):
+    for q12 in samples:
+        p = robot.foot_positions_B(q12)
+        for k in range(conventions.N_LEGS):
+            q_ik = robot.leg_ik(k, p[k])
+            assert_allclose(robot.foot_positions_B(np.tile(q_ik, 4))[k], p[k], atol=1e-12)
+
+
+def test_home_keyframe_stands_at_the_nominal_height(robot, mj_model, name):
+    height = config.robot_values(name)["height"]
+    m = mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+    mujoco.mj_forward(m, d)
+    assert d.qpos[2] == pytest.approx(height, abs=1e-12)
+    for foot in conventions.FOOT_NAMES:  # the foot spheres touch the floor (z = 0)
+        assert d.site_xpos[m.site(foot).id][2] == pytest.approx(robot.foot_radius, abs=1e-9)
+    q = robot.home_joint_angles(height)
+    assert np.all(q >= robot.joint_lower.reshape(-1)) and np.all(q <= robot.joint_upper.reshape(-1))
+
+
+def test_scene_steps_without_warnings(mj_model):
+    m = mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+    for _ in range(200):
+        mujoco.mj_step(m, d)
+    assert all(w.number == 0 for w in d.warning)
+    assert np.isfinite(d.qpos).all()
+
+
+def test_robot_preset(robot, name):
+    """robot.name fills the plant's scene and masses, the controller's single rigid body
+    (total mass, legs' dynamics removed), height and gait; explicit keys win."""
+    cfg = config.config_from_dict({"robot": {"name": name}})
+    v = config.robot_values(name)
+    assert cfg.plant.scene == f"{name}/scene.xml"
+    assert robot_description(cfg) == robot
+    assert cfg.plant.trunk_mass == pytest.approx(robot.trunk_mass, abs=1e-6)
+    assert cfg.controller.trunk_mass == pytest.approx(robot.total_mass, abs=1e-6)
+    assert cfg.controller.leg_dynamics and cfg.controller.body_inertia == "robot"
+    assert cfg.controller.height == v["height"]
+    assert cfg.controller.gait.frequency_hz == v["gait_frequency"]
+    # half a gait cycle over the horizon, as Scalf-III's 10 x 1/30 s at 1.5 Hz
+    assert cfg.controller.mpc.dt * cfg.controller.mpc.horizon == pytest.approx(
+        0.5 / v["gait_frequency"], rel=1e-12)
+    lam = v["height"] / config.SCALF3_HEIGHT
+    mu = v["total_mass"] / config.SCALF3_MASS
+    ref = config.ScenarioConfig().controller
+    assert_allclose(cfg.controller.stand.kp, np.array(ref.stand.kp) * mu / lam, rtol=1e-12)
+    assert cfg.controller.mpc.fz_max == pytest.approx(ref.mpc.fz_max * mu, rel=1e-12)
+    cfg = config.config_from_dict({"robot": {"name": name}, "controller": {"height": 0.5}})
+    assert cfg.controller.height == 0.5
+    with pytest.raises(config.ConfigError, match="robot.variant"):
+        config.config_from_dict({"robot": {"name": name, "variant": "prototype"}})
+
+
+def test_scalf3_preset_is_empty():
+    assert config.robot_preset("scalf3") == {}
+    assert config.config_from_dict({"robot": {"name": "scalf3"}}) == config.config_from_dict({})
