@@ -213,3 +213,12 @@ def test_robot_preset(robot, name):
 def test_scalf3_preset_is_empty():
     assert config.robot_preset("scalf3") == {}
     assert config.config_from_dict({"robot": {"name": "scalf3"}}) == config.config_from_dict({})
+
+
+def test_realistic_preset_is_scalf3s_only(name):
+    with pytest.raises(config.ConfigError, match="plant.realism"):
+        config.config_from_dict({"robot": {"name": name}, "plant": {"realism": "realistic"}})
+    # a robot's own realistic values are set key by key
+    cfg = config.config_from_dict({"robot": {"name": name},
+                                   "plant": {"sensors": {"torque_noise": 0.01}}})
+    assert cfg.plant.sensors.torque_noise == 0.01

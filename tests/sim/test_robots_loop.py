@@ -1,0 +1,76 @@
+"""Closed loop on every robot of issue 10 (``robot.name``): the cases of
+:mod:`scalf_casadi.report.robots`, short runs, ideal sensing, the robot's preset (Scalf-III's
+gains scaled by Froude similarity, nothing tuned per robot).
+
+Asserted on ground truth: no fall in place, forward at half the natural speed and turning; roll
+and pitch rms < 1 deg; forward speed and yaw rate within 15 %; the CoM (the whole robot's, legs
+included) found within 1 cm, or 1 % of the trunk length below 1 m; a payload of 20 % of the mass
+identified within 5 %.
+
+Known misses are marked ``xfail`` (strict) with their measured figures: the wrench estimator's
+mass and CoM are biased while trotting on robots whose legs are half their mass (B1, Go2: exact
+while standing, see docs/robots.md), the open issue the prototype variant shows too.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scalf_casadi.report.robots import com_tolerance, robot_cases
+from scalf_casadi.sim.loop import simulate
+from scalf_casadi.sim.metrics import compute_metrics
+
+pytestmark = pytest.mark.slow
+
+ROBOTS = ("hyq", "b1", "b1-z1", "go2")
+TROT_S, COM_S, PAYLOAD_S, LOAD_AT_S = 5.0, 6.0, 7.0, 2.5
+
+COM_XFAIL = {  # robot -> measured CoM error (8 s runs, scripts/robots_table.py) vs tolerance
+    "b1": "wrench CoM biased 0.80 cm vs 0.65 cm (1 % of 0.647 m) while trotting; exact standing",
+    "b1-z1": "wrench CoM biased 0.74 cm vs 0.65 cm while trotting",
+    "go2": "wrench CoM biased 0.57 cm vs 0.38 cm (1 % of 0.376 m) while trotting",
+}
+PAYLOAD_XFAIL = {
+    "b1-z1": "a false 'unload' at the trot start (trot/stand mass step ~3 %) freezes m_r: 12.9 %",
+    "go2": "a false 'unload' at the trot start (trot/stand mass step ~3 %) freezes m_r: 12.7 %",
+}
+
+
+def _run(name: str, case: str, duration: float):
+    rc = robot_cases(name, duration=duration, payload_time=LOAD_AT_S)[case]
+    log = simulate(rc.cfg)
+    return rc, compute_metrics(log, rc.cfg)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+@pytest.mark.parametrize("case", ["in-place", "forward", "turn"])
+def test_trots_without_falling(name, case):
+    rc, m = _run(name, case, TROT_S)
+    assert not m["fell"] and m["completed"]
+    assert m["roll_deg"]["rms"] < 1.0 and m["pitch_deg"]["rms"] < 1.0
+    assert abs(m["height_m"]["mean"] - rc.cfg.controller.height) < 0.03 * rc.cfg.controller.height
+    cmd = rc.cfg.command.velocity
+    if case == "forward":
+        assert m["velocity_mps"]["mean"][0] == pytest.approx(cmd[0], rel=0.15)
+    elif case == "turn":
+        assert m["yaw_rate_radps"]["mean"] == pytest.approx(cmd[2], rel=0.15)
+    else:
+        assert np.hypot(*m["velocity_mps"]["mean"]) < 0.05 * rc.cfg.controller.height
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(
+    reason=COM_XFAIL[n], strict=True)) if n in COM_XFAIL else n for n in ROBOTS])
+def test_finds_an_offset_com(name):
+    rc, m = _run(name, "com", COM_S)
+    assert not m["fell"]
+    assert max(m["com"]["error_cm"]) / 100.0 < com_tolerance(name)
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(
+    reason=PAYLOAD_XFAIL[n], strict=True)) if n in PAYLOAD_XFAIL else n for n in ROBOTS])
+def test_identifies_a_payload_of_a_fifth_of_its_mass(name):
+    rc, m = _run(name, "payload", PAYLOAD_S)
+    assert not m["fell"]
+    assert m["payload"]["true_kg"] == pytest.approx(rc.cfg.payload.mass)
+    assert m["payload"]["error_pct"] < 5.0
