@@ -174,7 +174,7 @@ class Scalf3Plant:
         plant = cls(cfg.plant, Disturbances.from_scenario(cfg), seed=cfg.seed)
         # The paper's simulation model neglects the legs' mass (Sec. II): its CoM is the trunk's.
         # The prototype's 4 x 15 kg legs are part of the robot whose CoM is to be found, and so
-        # are the legs of every URDF robot (robot.name; 15-55 % of their mass).
+        # are the legs of every URDF robot (robot.name; 30-55 % of their mass).
         plant.legs_in_com_truth = cfg.robot.variant == "prototype" or cfg.robot.name != "scalf3"
         return plant
 
