@@ -21,7 +21,7 @@ from scalf_casadi import config, conventions
 from scalf_casadi.kinematics.leg import leg_kinematics_function
 from scalf_casadi.kinematics.robot import (RobotDescription, load_robot, load_robot_spec,
                                            robot_description, robot_names)
-from scalf_casadi.plant.urdf_model import robot_mjcf, scene_mjcf
+from scalf_casadi.plant.urdf_model import readme, robot_mjcf, scene_mjcf
 
 N_SAMPLES = 25
 TOL = 1e-9
@@ -69,7 +69,8 @@ def _mj_set_legs(m: mujoco.MjModel, d: mujoco.MjData, q12: np.ndarray) -> None:
 def test_committed_models_are_the_generators_output(name, robot):
     spec = load_robot_spec(name)
     for fname, text in (("robot.xml", robot_mjcf(spec, robot)),
-                        ("scene.xml", scene_mjcf(spec, robot))):
+                        ("scene.xml", scene_mjcf(spec, robot)),
+                        ("README.md", readme(spec, robot))):
         committed = (config.MODEL_DIR / name / fname).read_text(encoding="utf-8")
         assert committed == text, f"models/{name}/{fname}: run scripts/gen_robot_models.py"
 
