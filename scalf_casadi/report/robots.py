@@ -102,7 +102,11 @@ def robot_cases(name: str, duration: float = 8.0, payload_time: float = 3.0,
         data = {**base, "name": f"{name}-{case}", **table}
         for text in overrides:
             key, value = config.parse_override(text)
-            config._set_dotted(data, key, value)
+            *path, last = key.split(".")
+            node = data
+            for part in path:
+                node = node.setdefault(part, {})
+            node[last] = value
         out[case] = RobotCase(name, case, config.config_from_dict(data))
     return out
 
