@@ -28,6 +28,7 @@ typedef struct {
     int foot_geom[N_FEET];
     int actuator[N_ACTUATORS];
     int sensor_adr[N_SENSORS];
+    mjtNum trunk_ipos0[3]; /* the model's trunk CoM (0 for Scalf-III; off-centre in a URDF's) */
     int bad_qacc;
 } Plant;
 
@@ -116,6 +117,8 @@ ModelStatus model_instantiate(ModelInstance* inst) {
     root = lookup(inst, m, mjOBJ_JOINT, "joint", ROOT_JOINT);
     bad = p->trunk_body < 0 || p->trunk_geom < 0 || p->floor_geom < 0 || p->key_home < 0 ||
           root < 0;
+    if (p->trunk_body >= 0)
+        for (i = 0; i < 3; i++) p->trunk_ipos0[i] = m->body_ipos[3 * p->trunk_body + i];
     if (root >= 0) {
         p->root_qpos = m->jnt_qposadr[root];
         p->root_dof = m->jnt_dofadr[root];
@@ -212,7 +215,9 @@ ModelStatus model_initialize(ModelInstance* inst) {
     int i;
     m->opt.timestep = par[PLANT_PARAMS_TIMESTEP];
     m->body_mass[p->trunk_body] = par[PLANT_PARAMS_TRUNK_MASS];
-    for (i = 0; i < 3; i++) m->body_ipos[3 * p->trunk_body + i] = par[PLANT_PARAMS_COM_OFFSET + i];
+    /* plant.com_offset moves the model's trunk CoM (as plant/scalf3.py) */
+    for (i = 0; i < 3; i++)
+        m->body_ipos[3 * p->trunk_body + i] = p->trunk_ipos0[i] + par[PLANT_PARAMS_COM_OFFSET + i];
     /* the compiler marked the trunk's inertial frame as the body frame (ipos = 0), and MuJoCo
        then skips ipos: clear the flag or the offset is ignored */
     m->body_sameframe[p->trunk_body] = 0;
