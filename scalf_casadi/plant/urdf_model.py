@@ -197,8 +197,8 @@ names to the project's conventions and gives what the URDF lacks.
 What the generator keeps and drops: the inertias, joint placements, axes and limits of the
 URDF (links fixed to a joint merged into it, as Pinocchio does); the visual and collision meshes
 are dropped: collision is a sphere of radius {robot.foot_radius} m at each foot and a
-{' x '.join(str(x) for x in spec.trunk_box)} m trunk box; the legs get visual capsules. The actuators
-are torque motors limited to the torque limits below; the sensors, sites and names are those of
+{' x '.join(str(x) for x in spec.trunk_box)} m trunk box; the legs get visual capsules.
+The actuators are torque motors limited to the torque limits below; the sensors, sites and names are those of
 Scalf-III's scene (`models/scalf3/`). Mass {robot.total_mass:.3f} kg (trunk
 {robot.trunk_mass:.3f} kg, legs {robot.leg_mass:.3f} kg each); torque limits
 {', '.join(f'{x:g}' for x in robot.torque_limits[:3])} N m (hip, thigh, calf; {limits_source}).
