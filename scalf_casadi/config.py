@@ -554,6 +554,11 @@ class WrenchConfig:
     actuator_lag: float = spec(0.01, "first-order actuator lag the calibration assumes between "
                                "the controller's torque command and the torque sensor, s",
                                ge=0.0, le=0.2)
+    switch_guard: float = spec(0.10, "after each stance switch the estimator neither learns nor "
+                               "tests for events this long, s (control/controller.py "
+                               "SWITCH_GUARD_S; its window drops the legs' touchdown and "
+                               "lift-off forces, which biases mass and CoM on heavy-legged "
+                               "robots: docs/robots.md)", ge=0.0, le=0.5)
 
 
 @dataclass(frozen=True)

@@ -148,6 +148,9 @@ CTRL_PARAMS = Layout("controller_params", [
     Field("k_i", 2, "1", "integral gains (x, y) of the velocity error in eq. 10's landing point"),
     Field("i_limit", 2, "m", "bound of the integral's landing-point offset (x, y)"),
     Field("i_error_max", 1, "m/s", "velocity error clip of the integral (pushes do not wind it)"),
+    # Issue 10, robots: the wrench estimator's switch guard as a parameter (SWITCH_GUARD_S).
+    Field("switch_guard", 1, "s", "wrench estimator: no learning nor event test this long after "
+          "each stance switch"),
 ])
 """Gains and robot constants of the tick (FMU parameters)."""
 
@@ -294,7 +297,8 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         contact_aware=float(cfg.gait.contact_aware), contact_clearance=cfg.gait.contact_clearance,
         contact_timeout=cfg.gait.contact_timeout, strike_error=cfg.gait.strike_error,
         strike_swing_min=cfg.gait.strike_swing_min, strike_remaining=cfg.gait.strike_remaining,
-        k_i=cfg.swing.k_i, i_limit=cfg.swing.i_limit, i_error_max=cfg.swing.i_error_max))
+        k_i=cfg.swing.k_i, i_limit=cfg.swing.i_limit, i_error_max=cfg.swing.i_error_max,
+        switch_guard=cfg.wrench.switch_guard))
 
 
 def wrench_estimator(cfg: ControllerConfig, robot: RobotDescription) -> WrenchEstimator:
@@ -637,8 +641,8 @@ def _com_and_payload(M, P, S, gait, R_WB, R_WH, v_H, cmd_v, t, touchdown, contac
 
 
 SWITCH_GUARD_S = 0.10
-"""The wrench estimator neither learns nor tests for events this long after each stance switch,
-s: three of its filter time constants (60 ms, measured with the clock gait) plus the ~40 ms by
+"""Scalf-III's ``controller.wrench.switch_guard`` (the parameter ``switch_guard``): the wrench
+estimator neither learns nor tests for events this long after each stance switch, s: three of its filter time constants (60 ms, measured with the clock gait) plus the ~40 ms by
 which the contact-aware stance lands later under the realistic plant (control/contact.py).
 Set on tuning cases (com-offset seeds 0 and 3, realistic trot-forward, prototype
 trot-sideways): with 60 ms the merged gait left V-A's wrench c_x 0.64-1.1 cm off; 90-100 ms
@@ -670,7 +674,7 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces) ->
     # 260-680 at every switch (impact alarms). For SWITCH_GUARD_S after a switch the estimator
     # gets zero stance weights: no update, no event test (its low-passes keep running).
     since = P["period"] / 2 - gait.t_switch
-    guard = ca.logic_and(gait.trotting, since < SWITCH_GUARD_S)
+    guard = ca.logic_and(gait.trotting, since < P["switch_guard"])
     stance_w = contact * (1 - guard)
     r_W = ca.vertcat(*[R_WB @ est.p_BF[i, :].T - P["foot_radius"] * e_z for i in range(N_LEGS)])
     inputs = WRENCH_INPUT.pack_sx(dict(t=t, stance=stance_w, f_W=f_W, r_W=r_W, acc=S["acc"],

@@ -108,6 +108,8 @@ CTRL_RANGES: dict[str, Range] = {
     "strike_error": (1e-6, 10.0), "strike_swing_min": (0.0, 0.5), "strike_remaining": (1e-6, 0.5),
     # Velocity integral of the foothold (controller.swing.k_i, i_limit, i_error_max)
     "k_i": (0.0, 5.0), "i_limit": (0.0, 0.2), "i_error_max": (1e-6, 2.0),
+    # Issue 10, robots: the wrench estimator's switch guard (controller.wrench.switch_guard)
+    "switch_guard": (0.0, 0.5),
 }
 """Inclusive ranges of ``CTRL_PARAMS`` (strictly positive values get a small positive min)."""
 

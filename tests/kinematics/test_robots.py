@@ -223,3 +223,16 @@ def test_realistic_preset_is_scalf3s_only(name):
     cfg = config.config_from_dict({"robot": {"name": name},
                                    "plant": {"sensors": {"torque_noise": 0.01}}})
     assert cfg.plant.sensors.torque_noise == 0.01
+
+
+def test_switch_guard_default_is_the_controllers_constant():
+    from scalf_casadi.control.controller import SWITCH_GUARD_S
+
+    assert config.ScenarioConfig().controller.wrench.switch_guard == SWITCH_GUARD_S
+    cfg = config.config_from_dict({"robot": {"name": "b1"},
+                                   "controller": {"wrench": {"switch_guard": 0.0}}})
+    from scalf_casadi.control.controller import CTRL_PARAMS, controller_params
+    from scalf_casadi.kinematics.robot import robot_description as describe
+
+    params = CTRL_PARAMS.unpack(controller_params(cfg.controller, describe(cfg)))
+    assert float(params["switch_guard"][0]) == 0.0
