@@ -169,6 +169,7 @@ typedef struct {
     int foot_geom[N_FEET], foot_site[N_FEET];
     int actuator[N_ACTUATORS], joint_dof[N_ACTUATORS];
     int sensor_adr[N_SENSORS];
+    mjtNum trunk_ipos0[3]; /* the model's trunk CoM (0 for Scalf-III; off-centre in a URDF's) */
     int bad_qacc;
     double tau_max[N_ACTUATORS];  /* max(|ctrlrange|) per joint */
     /* payload */
@@ -307,6 +308,8 @@ static int find_ids(ModelInstance* inst, Plant* p) {
     root = lookup(inst, m, mjOBJ_JOINT, "joint", ROOT_JOINT);
     bad = p->trunk_body < 0 || p->trunk_geom < 0 || p->floor_geom < 0 || p->key_home < 0 ||
           root < 0;
+    if (p->trunk_body >= 0)
+        for (i = 0; i < 3; i++) p->trunk_ipos0[i] = m->body_ipos[3 * p->trunk_body + i];
     if (root >= 0) {
         p->root_qpos = m->jnt_qposadr[root];
         p->root_dof = m->jnt_dofadr[root];
@@ -821,7 +824,9 @@ static int apply_parameters(ModelInstance* inst, Plant* p) {
     /* plant_params, in Scalf3Plant.__init__'s order */
     m->opt.timestep = dt = par[PLANT_PARAMS_TIMESTEP];
     m->body_mass[p->trunk_body] = par[PLANT_PARAMS_TRUNK_MASS];
-    for (i = 0; i < 3; i++) m->body_ipos[3 * p->trunk_body + i] = par[PLANT_PARAMS_COM_OFFSET + i];
+    /* plant.com_offset moves the model's trunk CoM (as plant/scalf3.py) */
+    for (i = 0; i < 3; i++)
+        m->body_ipos[3 * p->trunk_body + i] = p->trunk_ipos0[i] + par[PLANT_PARAMS_COM_OFFSET + i];
     /* the compiler marked the trunk's inertial frame as the body frame (ipos = 0), and MuJoCo
        then skips ipos: clear the flag or the offset is ignored */
     m->body_sameframe[p->trunk_body] = 0;
