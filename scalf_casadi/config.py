@@ -285,6 +285,37 @@ def _check_disturbances(cfg: Any) -> None:
 
 
 # --------------------------------------------------------------------------------------------
+# Terrain (issue 10): the ground the plant builds (plant/terrain.py); the controller never reads
+# this section (it estimates the terrain from its stance feet, estimation/terrain.py).
+
+
+@dataclass(frozen=True)
+class TerrainConfig:
+    """Inclined ground of the scene (plant only; friction stays ``plant.friction``).
+
+    Frames: the fall line's uphill direction is u = [cos h, sin h, 0] in W with h =
+    ``heading_deg`` (0: uphill along +x, 90: uphill along +y). ``slope``: one inclined plane
+    through the world origin, z = tan(slope) (u . [x, y]). ``ramp``: flat (z = 0) for
+    s = u . [x, y] < ramp_start_m, then z = (s - ramp_start_m) tan(slope) over the horizontal
+    length ramp_length_m, then flat again at z = ramp_length_m tan(slope). The robot starts at
+    the world origin, standing on the ground there (trunk parallel to it).
+    """
+
+    kind: str = spec("flat", "ground shape: 'flat' (the scene's level floor, unchanged), "
+                     "'slope' (one inclined plane) or 'ramp' (flat, slope, flat)",
+                     choices=("flat", "slope", "ramp"))
+    slope_deg: float = spec(0.0, "inclination of the slope against the horizontal, deg "
+                            "(positive: the ground rises along heading_deg)", ge=-30.0, le=30.0)
+    heading_deg: float = spec(0.0, "direction of the fall line's uphill side in W, measured from "
+                              "+x toward +y (yaw), deg", ge=-180.0, le=360.0)
+    ramp_start_m: float = spec(1.5, "ramp: horizontal distance from the world origin along the "
+                               "uphill direction to the lower kink, m (the robot's footprint "
+                               "reaches 0.9 m: keep it beyond)", gt=0.9, le=50.0)
+    ramp_length_m: float = spec(1.5, "ramp: horizontal length of the inclined part between the "
+                                "two kinks, m", gt=0.1, le=50.0)
+
+
+# --------------------------------------------------------------------------------------------
 # Controller
 
 
@@ -554,6 +585,25 @@ class SafetyConfig:
 
 
 @dataclass(frozen=True)
+class ControllerTerrainConfig:
+    """Terrain estimation from the stance feet and its use (issue 10, estimation/terrain.py)."""
+
+    estimate: bool = spec(True, "estimate the ground plane from the recent stance-foot contact "
+                          "points and use it: G(alpha, beta) of eq. 1 and the MPC in the terrain "
+                          "frame, the trunk reference, swing heights, landing points and the "
+                          "height estimate along the terrain normal; false: flat (alpha = beta "
+                          "= 0, the paper's simulation)")
+    time_constant: float = spec(0.15, "low-pass time constant of the plane's normal, s", gt=0.0,
+                                le=5.0)
+    follow_pitch: float = spec(1.0, "fraction of the terrain's pitch (about the trunk's lateral "
+                               "axis) the trunk reference follows: 1 parallel to the terrain, 0 "
+                               "level in W", ge=0.0, le=1.0)
+    follow_roll: float = spec(1.0, "fraction of the terrain's roll (about the trunk's heading) the "
+                              "trunk reference follows: 1 parallel to the terrain, 0 level in W",
+                              ge=0.0, le=1.0)
+
+
+@dataclass(frozen=True)
 class ControllerConfig:
     """The controller (reads sensors only)."""
 
@@ -576,6 +626,7 @@ class ControllerConfig:
     stand: StandConfig = section(StandConfig)
     estimator: EstimatorConfig = section(EstimatorConfig)
     safety: SafetyConfig = section(SafetyConfig)
+    terrain: ControllerTerrainConfig = section(ControllerTerrainConfig)
     body_inertia: str = spec("trunk", "inertia of the MPC's single rigid body: 'trunk' (the "
                              "trunk's, from the MJCF; legs neglected as in the paper) or 'robot' "
                              "(trunk and legs at the home stance about their common CoM, "
@@ -617,6 +668,7 @@ class ScenarioConfig:
     pendulum: PendulumConfig = section(PendulumConfig)
     moving_load: MovingLoadConfig = section(MovingLoadConfig)
     noise: NoiseConfig = section(NoiseConfig)
+    terrain: TerrainConfig = section(TerrainConfig)
     controller: ControllerConfig = section(ControllerConfig)
     faults: FaultInjectionConfig = section(FaultInjectionConfig)
 

@@ -29,7 +29,8 @@ TRUTH = Layout("truth", [
     Field("rpy", 3, "rad", "roll, pitch, yaw of B in W"),
     Field("v_H", 3, "m/s", "trunk-centre velocity in the heading frame H"),
     Field("yaw_rate", 1, "rad/s", "yaw rate"),
-    Field("height", 1, "m", "trunk-centre height above the floor"),
+    Field("height", 1, "m", "trunk-centre height above the floor (inclined terrain: along "
+          "the normal of the ground under it)"),
     Field("fz", N_LEGS, "N", "vertical contact force on each foot"),
     Field("trunk_contact", 1, "1", "1 while the trunk box touches the floor (a fall)"),
 ])

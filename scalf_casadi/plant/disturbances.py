@@ -28,10 +28,12 @@ from scalf_casadi.config import (
     PayloadConfig,
     PendulumConfig,
     ScenarioConfig,
+    TerrainConfig,
 )
 from scalf_casadi.plant.moving_load import add_moving_load
 from scalf_casadi.plant.payload import add_payload
 from scalf_casadi.plant.pendulum import add_pendulums
+from scalf_casadi.plant.terrain import TerrainGeometry, add_terrain
 
 
 @dataclass(frozen=True)
@@ -64,11 +66,17 @@ class Disturbances:
         return self.has_payload or self.has_pendulum or self.has_moving_load
 
 
-def build_model(scene: Path, dist: Disturbances) -> mujoco.MjModel:
-    """Compile ``scene`` with the bodies ``dist`` needs (the scene as is when it needs none)."""
-    if not dist.edits_model:
+def build_model(scene: Path, dist: Disturbances,
+                terrain: TerrainConfig | None = None) -> mujoco.MjModel:
+    """Compile ``scene`` with the bodies ``dist`` needs and the ground of ``terrain``
+    (``plant/terrain.py``; None or flat: the scene's floor). The scene as is when it needs
+    neither."""
+    tilted = terrain is not None and not TerrainGeometry(terrain).flat
+    if not dist.edits_model and not tilted:
         return mujoco.MjModel.from_xml_path(str(scene))
     spec = mujoco.MjSpec.from_file(str(scene))
+    if tilted:
+        add_terrain(spec, terrain)
     trunk_box = spec.geom("trunk")
     z_top = float(trunk_box.pos[2] + trunk_box.size[2])
     if dist.has_payload:

@@ -20,7 +20,7 @@ import math
 import mujoco
 import numpy as np
 
-from scalf_casadi.config import MODEL_DIR, PlantConfig, ScenarioConfig
+from scalf_casadi.config import MODEL_DIR, PlantConfig, ScenarioConfig, TerrainConfig
 from scalf_casadi.conventions import ACTUATOR_NAMES, FOOT_NAMES, JOINT_NAMES, LEGS
 from scalf_casadi.plant.actuators import ActuatorDynamics, apply_joint_friction, has_dynamics
 from scalf_casadi.plant.disturbances import Disturbances, build_model
@@ -29,6 +29,7 @@ from scalf_casadi.plant.noise import SensorNoise
 from scalf_casadi.plant.payload import Payload
 from scalf_casadi.plant.pendulum import Pendulum
 from scalf_casadi.plant.sensing import SensorErrors, has_errors
+from scalf_casadi.plant.terrain import TERRAIN_GEOMS, TerrainGeometry
 from scalf_casadi.signals import SENSORS, TRUTH, TRUTH_EXTRA
 
 _EXTRA_COM, _EXTRA_M_PYL = TRUTH_EXTRA.slice("com"), TRUTH_EXTRA.slice("m_pyl")
@@ -88,13 +89,17 @@ class Scalf3Plant:
         cfg: the plant section.
         disturbances: the Sec. V disturbances (default: none; the scene is then unchanged).
         seed: seed of the sensor noise (the scenario ``seed``).
+        terrain: the ground (``plant/terrain.py``; None: the scene's flat floor).
     """
 
     def __init__(self, cfg: PlantConfig, disturbances: Disturbances | None = None,
-                 seed: int = 0) -> None:
+                 seed: int = 0, terrain: TerrainConfig | None = None) -> None:
         self.cfg = cfg
         self.disturbances = dist = disturbances or Disturbances()
-        self.model = build_model(scene_path(cfg.scene), dist)
+        self.terrain = (TerrainGeometry(terrain) if terrain is not None
+                        and not TerrainGeometry(terrain).flat else None)
+        """The inclined ground (None: flat; truth height is then the trunk's z, as before)."""
+        self.model = build_model(scene_path(cfg.scene), dist, terrain)
         m = self.model
         m.opt.timestep = cfg.timestep
         self.trunk_id = m.body("trunk").id
@@ -108,7 +113,10 @@ class Scalf3Plant:
         self._wrench = np.zeros(6)
         self.floor_geom = m.geom("floor").id
         self.trunk_geom = m.geom("trunk").id
-        for g in [*self.foot_geoms, self.floor_geom]:
+        self.ground_geoms = [self.floor_geom, *[m.geom(n).id for n in TERRAIN_GEOMS
+                                                if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM,
+                                                                     n) >= 0]]
+        for g in [*self.foot_geoms, *self.ground_geoms]:
             m.geom_friction[g, 0] = cfg.friction
         self.actuator_ids = np.array([m.actuator(name).id for name in ACTUATOR_NAMES])
         ids = self.actuator_ids
@@ -135,7 +143,8 @@ class Scalf3Plant:
         self._qpos7 = self.data.qpos[0:7]
         self._qvel6 = self.data.qvel[0:6]
         self._xmat_z = self.data.xmat[self.trunk_id, 6:9]
-        self._trunk_floor = {(self.trunk_geom, self.floor_geom), (self.floor_geom, self.trunk_geom)}
+        self._trunk_floor = {pair for g in self.ground_geoms
+                             for pair in ((self.trunk_geom, g), (g, self.trunk_geom))}
         self._sensordata = self.data.sensordata
         mujoco.mj_forward(m, self.data)
         level = (m.geom_type[self.floor_geom] == mujoco.mjtGeom.mjGEOM_PLANE
@@ -170,7 +179,8 @@ class Scalf3Plant:
     @classmethod
     def from_scenario(cls, cfg: ScenarioConfig) -> Scalf3Plant:
         """The plant of a scenario: ``cfg.plant``, its disturbances, noise seeded by ``seed``."""
-        plant = cls(cfg.plant, Disturbances.from_scenario(cfg), seed=cfg.seed)
+        plant = cls(cfg.plant, Disturbances.from_scenario(cfg), seed=cfg.seed,
+                    terrain=cfg.terrain)
         # The paper's simulation model neglects the legs' mass (Sec. II): its CoM is the trunk's.
         # The prototype's 4 x 15 kg legs are part of the robot whose CoM is to be found.
         plant.legs_in_com_truth = cfg.robot.variant == "prototype"
@@ -306,8 +316,7 @@ class Scalf3Plant:
         if not n:
             return False
         g = self.data.contact.geom[:n]
-        return bool(np.any(((g[:, 0] == self.trunk_geom) & (g[:, 1] == self.floor_geom))
-                           | ((g[:, 1] == self.trunk_geom) & (g[:, 0] == self.floor_geom))))
+        return any(pair in self._trunk_floor for pair in map(tuple, g.tolist()))
 
     def truth_values(self) -> list[float]:
         """Ground truth now as floats in the order of ``signals.TRUTH`` (p_W, rpy, v_H,
@@ -349,8 +358,11 @@ class Scalf3Plant:
                     fz[leg] += abs(float(wrench[0]) * frames[i])
                 elif (g1, g2) in self._trunk_floor:
                     touches = True
+        # The height above the ground along its normal on inclined terrain (flat: z).
+        height = pz if self.terrain is None else float(
+            self.terrain.height_above(np.array([px, py, pz])))
         values = [px, py, pz, roll, pitch, yaw, c * vx + s * vy, -s * vx + c * vy, vz,
-                  R6 * wx + R7 * wy + R8 * wz, pz, *fz, 1.0 if touches else 0.0]
+                  R6 * wx + R7 * wy + R8 * wz, height, *fz, 1.0 if touches else 0.0]
         if out is not None:
             out[:] = values
         return values
