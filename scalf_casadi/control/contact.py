@@ -33,16 +33,21 @@ import casadi as ca
 from scalf_casadi.conventions import N_LEGS
 
 
-def foot_clearance(p_BF, R_WB, height, foot_radius) -> ca.SX:
-    """Clearance (4,) of each foot sphere above the estimated flat ground, m.
+def foot_clearance(p_BF, R_WB, height, foot_radius, normal=None) -> ca.SX:
+    """Clearance (4,) of each foot sphere above the estimated ground plane, m.
 
     Args:
         p_BF: (4, 3) foot-centre positions relative to the trunk centre, B axes, m.
         R_WB: (3, 3) estimated trunk orientation.
         height: trunk-centre height above the ground (the stance feet), m.
         foot_radius: m.
+        normal: (3,) unit normal of the estimated ground, W (issue 10; None: flat, world z);
+            the clearance and ``height`` are then taken along it.
     """
-    return ca.vertcat(*[(R_WB @ p_BF[i, :].T)[2] + height - foot_radius for i in range(N_LEGS)])
+    def up(v):
+        return v[2] if normal is None else ca.dot(normal, v)
+
+    return ca.vertcat(*[up(R_WB @ p_BF[i, :].T) + height - foot_radius for i in range(N_LEGS)])
 
 
 def contact_update(contact_prev, stance, stance_prev, trotting, t_in_stance, clearance,

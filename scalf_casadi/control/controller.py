@@ -40,6 +40,7 @@ from scalf_casadi.estimation.payload import (
     COLLECTING, IDLE, SETTLING, eq24_solution, eq24_terms, settled_trigger,
 )
 from scalf_casadi.estimation.state_estimator import estimate_trunk, odometry_trust
+from scalf_casadi.estimation.terrain import terrain_angles, terrain_rotation, terrain_step
 from scalf_casadi.estimation.torque_offset import torque_offset_step
 from scalf_casadi.estimation.wrench import (WRENCH_INPUT, WRENCH_MEMORY, WRENCH_OUTPUT,
                                             WRENCH_PARAMS, WrenchEstimator,
@@ -50,7 +51,7 @@ from scalf_casadi.kinematics.robot import RobotDescription, load_robot, robot_de
 from scalf_casadi.layout import Field, Layout
 from scalf_casadi.model.state import MPC_INPUT, TRUNK_STATE
 from scalf_casadi.model.trunk import gravity_vector
-from scalf_casadi.rotations import quat_to_rot, rot_z
+from scalf_casadi.rotations import quat_to_rot, rot_to_rpy, rot_z
 from scalf_casadi.signals import COMMAND, SENSORS
 
 FAULT_KINDS = ("sensor_not_finite", "qp_failed", "torque_limit", "attitude_limit")
@@ -148,6 +149,13 @@ CTRL_PARAMS = Layout("controller_params", [
     Field("k_i", 2, "1", "integral gains (x, y) of the velocity error in eq. 10's landing point"),
     Field("i_limit", 2, "m", "bound of the integral's landing-point offset (x, y)"),
     Field("i_error_max", 1, "m/s", "velocity error clip of the integral (pushes do not wind it)"),
+    # Issue 10, terrain (estimation/terrain.py; controller.terrain.*):
+    Field("terrain_estimate", 1, "1", "1: estimate the ground plane and use it (G(alpha, beta) of "
+          "eq. 1, the MPC in the terrain frame, the trunk reference, swing and height along the "
+          "normal); 0: flat ground"),
+    Field("terrain_tau", 1, "s", "low-pass time constant of the estimated ground normal"),
+    Field("follow_pitch", 1, "1", "fraction of the terrain's pitch the trunk reference follows"),
+    Field("follow_roll", 1, "1", "fraction of the terrain's roll the trunk reference follows"),
 ])
 """Gains and robot constants of the tick (FMU parameters)."""
 
@@ -213,6 +221,12 @@ MEMORY = Layout("controller_memory", [
     Field("gait_shift", 1, "s", "phase shift of the trot clock (strikes, control/gait.py)"),
     # Velocity integral of the foothold (control/swing.py velocity_integral):
     Field("v_int", 2, "m", "landing-point offset from the integrated velocity error, H"),
+    # Issue 10, terrain (estimation/terrain.py):
+    Field("terrain_n", 3, "1", "estimated unit normal of the ground plane, W"),
+    Field("terrain_feet", 3 * N_LEGS, "m", "latest contact point of each leg, W (odometry "
+          "origin)"),
+    Field("terrain_p", 3, "m", "trunk position by the integrated velocity estimate, W"),
+    Field("terrain_ready", 1, "", "1 once the ground plane was initialised"),
 ])
 """Everything the controller remembers from one tick to the next."""
 
@@ -250,6 +264,9 @@ ESTIMATE = Layout("estimate", [
     Field("wrench_event_time", 1, "s", "wrench: estimated onset of that event (-1 none)"),
     Field("wrench_chi2", 1, "1", "wrench: chi-square of the horizontal force innovation"),
     Field("wrench_innov_z", 1, "N", "wrench: vertical force innovation (low-passed), W"),
+    # Issue 10, terrain (estimation/terrain.py):
+    Field("terrain_n", 3, "1", "estimated unit normal of the ground plane, W"),
+    Field("terrain_angles", 2, "rad", "alpha, beta of eq. 1 from that normal"),
 ])
 """Outputs of the tick besides torques (logs, FMU outputs)."""
 
@@ -294,7 +311,9 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         contact_aware=float(cfg.gait.contact_aware), contact_clearance=cfg.gait.contact_clearance,
         contact_timeout=cfg.gait.contact_timeout, strike_error=cfg.gait.strike_error,
         strike_swing_min=cfg.gait.strike_swing_min, strike_remaining=cfg.gait.strike_remaining,
-        k_i=cfg.swing.k_i, i_limit=cfg.swing.i_limit, i_error_max=cfg.swing.i_error_max))
+        k_i=cfg.swing.k_i, i_limit=cfg.swing.i_limit, i_error_max=cfg.swing.i_error_max,
+        terrain_estimate=float(cfg.terrain.estimate), terrain_tau=cfg.terrain.time_constant,
+        follow_pitch=cfg.terrain.follow_pitch, follow_roll=cfg.terrain.follow_roll))
 
 
 def wrench_estimator(cfg: ControllerConfig, robot: RobotDescription) -> WrenchEstimator:
@@ -319,7 +338,8 @@ def initial_memory(cfg: ControllerConfig) -> np.ndarray:
                             detected_at=-1.0, cmd_steady=cfg.com.steady_time,
                             last_sensors=SENSORS.pack(dict(quat=[1.0, 0.0, 0.0, 0.0]),
                                                       default=0.0),
-                            att_quat=[1.0, 0.0, 0.0, 0.0], contact=[1.0] * N_LEGS),
+                            att_quat=[1.0, 0.0, 0.0, 0.0], contact=[1.0] * N_LEGS,
+                            terrain_n=[0.0, 0.0, 1.0]),
                        default=0.0)
 
 
@@ -365,7 +385,8 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
                              ca.vertcat(*_stance_of_pair(M["pair"])))
     t_in_stance = period / 2 - gait.t_switch
     contact = contact_update(M["contact"], gait.stance, stance_prev, gait.trotting, t_in_stance,
-                             foot_clearance(p_pre, R_pre, M["p"][2], P["foot_radius"]),
+                             foot_clearance(p_pre, R_pre, M["p"][2], P["foot_radius"],
+                                            M["terrain_n"]),
                              P["contact_aware"], P["contact_clearance"], P["contact_timeout"])
     late = gait.stance - contact          # scheduled stance, not yet in contact
     trust = odometry_trust(gait.stance, gait.trotting, t_in_stance, period / 2) * contact
@@ -378,7 +399,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     est = estimate_trunk(ca.if_else(use_filter, att.quat, S["quat"]),
                          ca.if_else(use_filter, att.w_B, S["gyro"]), S["acc"], S["q"], dq, trust,
                          M["p"], M["v"], leg_kin, dt, P["velocity_gain"], P["height_gain"],
-                         P["foot_radius"])
+                         P["foot_radius"], normal=M["terrain_n"])
     a_W, a_corr = trunk_acceleration(M["a_corr"], est.v_W, M["v"], est.R_WB, S["acc"], dt)
     att_next = correct_attitude(att, S["acc"], a_W, dt, P["attitude_gain"], 1 - gait.trotting,
                                 M["att_carry"])
@@ -386,8 +407,27 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     tilted = ca.fmax(ca.fabs(est.rpy[0]), ca.fabs(est.rpy[1])) > P["safe_tilt"]
     safe_stop = ca.logic_or(M["safe_stop"] > 0.5, tilted)
     R_WH = rot_z(yaw)
+    v_H_W = R_WH.T @ est.v_W   # heading frame of W (the logged estimate)
+    # Issue 10, terrain (estimation/terrain.py): the ground plane through the stance feet. The
+    # swing legs, the landing points and the MPC work in the terrain frame T (z along the
+    # normal, R_WT = Ry(beta) Rx(alpha)) and its heading frame Ht = T turned by the trunk's yaw
+    # in T; on flat ground (n = e_z) T = W and Ht = H.
+    ter = terrain_step(M["terrain_n"], M["terrain_feet"], M["terrain_p"], M["terrain_ready"],
+                       est.v_W, R_WB, est.p_BF, trust, dt, P["foot_radius"], P["terrain_tau"],
+                       P["terrain_estimate"])
+    alpha, beta = terrain_angles(ter.n)
+    R_WT = terrain_rotation(ter.n)
+    rpy_T = rot_to_rpy(R_WT.T @ R_WB)          # trunk attitude about the terrain
+    R_TH = rot_z(rpy_T[2])
+    R_WH = R_WT @ R_TH                          # Ht: the heading frame on the terrain
     R_HB = R_WH.T @ R_WB
     v_H = R_WH.T @ est.v_W
+    w_T = R_WT.T @ est.w_W
+    # Trunk reference: parallel to the terrain (follow 1) or level in W (follow 0), as roll and
+    # pitch about T; the MPC and the stand see the attitude error against it.
+    rp_level = rot_to_rpy(R_WT.T @ rot_z(yaw))[0:2]
+    rpy_err = ca.vertcat(rpy_T[0] - (1 - P["follow_roll"]) * rp_level[0],
+                         rpy_T[1] - (1 - P["follow_pitch"]) * rp_level[1], rpy_T[2])
     cmd_v = cmd[0:3]
     v_d_H = ca.vertcat(cmd_v[0], cmd_v[1], 0)
     height = est.p_W[2]
@@ -415,6 +455,13 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     v_int = velocity_integral(M["v_int"], v_H[0:2] - v_d_H[0:2], gait.trotting * (1 - safe_stop),
                               P["dt"], P["k_i"] * use_wrench, P["i_limit"], P["i_error_max"])
 
+    # Issue 10: on inclined ground the gravity line through the trunk centre meets the ground
+    # h tan(slope) downhill of the point under it; a diagonal stance pair balances only if
+    # that point lies on its diagonal, so the footholds are centred on it (Fig. 3's compensation
+    # with the CoM's projection along gravity; 0 on flat ground), Ht axes.
+    G_H = R_TH.T @ gravity_vector(alpha, beta)
+    c_terrain = -P["height"] * G_H[0:2] / G_H[2]
+
     # Swing legs: eq. 10 landing point, eq. 11 reference, VMC force -> torques.
     tau_free = ca.SX.zeros(N_JOINTS)
     foot_ref_next = ca.SX.zeros(3 * N_LEGS)
@@ -422,7 +469,8 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     new_swing = []
     for i in range(N_LEGS):
         hip_H = R_HB @ ca.DM(neutral_B[i])
-        land = landing_point(hip_H, v_H, v_d_H, est.w_W[2], cmd_v[2], period, P["k_v"], c_xy_H + v_int,
+        land = landing_point(hip_H, v_H, v_d_H, w_T[2], cmd_v[2], period, P["k_v"],
+                             c_xy_H + v_int + c_terrain,
                              P["k_cp"], P["cp_dead_zone"], P["height"])
         land_H.append(land)
         p_F_H = R_HB @ est.p_BF[i, :].T
@@ -454,27 +502,32 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     # Static distribution of a PD wrench over the scheduled stance feet: the four-foot stand
     # before the trot (all four stand then) and the fallback of a failed QP while trotting.
     mass = m_r_sel + m_pyl_sel
-    wrench = stand_wrench(est.rpy, est.w_W, est.p_W, est.v_W, P["height"], mass, P["stand_kp"],
+    wrench = stand_wrench(rpy_err, est.w_W, est.p_W, est.v_W, P["height"], mass, P["stand_kp"],
                           P["stand_kd"], P["stand_kp_rot"], P["stand_kd_rot"])
     static_forces = distribute_wrench(r_W - ca.repmat(r_com_W.T, N_LEGS, 1), gait.stance, wrench)
 
-    # MPC input: current pair and the landing points of the next pair (eq. 10), W axes.
+    # MPC input: current pair and the landing points of the next pair (eq. 10), terrain frame T
+    # (W on flat ground); the MPC's forces come back in T (controller_actuate turns them to W).
     pair_now = ca.if_else(gait.trotting, gait.pair, 0)
     is_b = pair_now > 0.5
-    front, hind = ca.if_else(is_b, r_W[fb, :].T, r_W[fa, :].T), ca.if_else(is_b, r_W[hb, :].T,
-                                                                            r_W[ha, :].T)
+    r_T = r_W @ R_WT
+    front, hind = ca.if_else(is_b, r_T[fb, :].T, r_T[fa, :].T), ca.if_else(is_b, r_T[hb, :].T,
+                                                                            r_T[ha, :].T)
     ground_z = -height + P["foot_radius"]
-    v_d_W = R_WH @ v_d_H
+    v_d_T = R_TH @ v_d_H
 
-    def landing_W(leg):
+    def landing_T(leg):
         xy = land_H[leg]
         # Where the hip will be at touchdown: move along the command for the remaining time.
-        return R_WH @ ca.vertcat(xy, 0) + v_d_W * gait.t_switch + ca.vertcat(0, 0, ground_z)
+        return R_TH @ ca.vertcat(xy, 0) + v_d_T * gait.t_switch + ca.vertcat(0, 0, ground_z)
 
-    nfront = ca.if_else(is_b, landing_W(fa), landing_W(fb))
-    nhind = ca.if_else(is_b, landing_W(ha), landing_W(hb))
-    # X(0) in the order of TRUNK_STATE; flat terrain (alpha = beta = 0) until a terrain estimate.
-    x0 = ca.vertcat(est.rpy, est.p_W, est.w_W, est.v_W, gravity_vector(0, 0))
+    nfront = ca.if_else(is_b, landing_T(fa), landing_T(fb))
+    nhind = ca.if_else(is_b, landing_T(ha), landing_T(hb))
+    # X(0) in the order of TRUNK_STATE, in T, with eq. 1's G(alpha, beta) of the estimated
+    # terrain; the attitude as its error against the trunk reference (the MPC's reference
+    # attitude is [0, 0, yaw]: parallel to T).
+    x0 = ca.vertcat(rpy_err, R_WT.T @ est.p_W, w_T, R_WT.T @ est.v_W,
+                    gravity_vector(alpha, beta))
     assert x0.numel() == TRUNK_STATE.size
     mpc_input = ca.vertcat(x0, cmd_v, P["height"] - P["foot_radius"], front, hind, nfront, nhind,
                            gait.t_switch, period / 2, r_com_B,
@@ -501,18 +554,20 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
         att_carry=att_next.carry, q_prev=S["q"], dq_est=dq_diff,
         **{k: ce[k] for k in _ESTIMATOR_MEMORY}, wrench=wr["mem"], wrench_m_r=wr["m_r"],
         tau_cmd=M["tau_cmd"], tau_model=wr["tau_model"], tau_offset=wr["tau_offset"],
-        contact=contact, gait_shift=gait_shift, v_int=v_int))
+        contact=contact, gait_shift=gait_shift, v_int=v_int, terrain_n=ter.n,
+        terrain_feet=ter.feet, terrain_p=ter.p, terrain_ready=ter.ready))
     aux = AUX.pack_sx(dict(tau_free=tau_free, force_map=force_map, stance=stance_out,
                            fallback=static_forces))
     estimate = ESTIMATE.pack_sx(dict(
-        rpy=est.rpy, v_H=v_H, height=height, stance=gait.stance, r_com=r_com_B,
+        rpy=est.rpy, v_H=v_H_W, height=height, stance=gait.stance, r_com=r_com_B,
         m_pyl=m_pyl_sel, m_r=m_r_sel, contact_fz=ce["contact_fz"], s_flag=ce["s_flag"],
         force_mass=ce["force_mass"], pyl_state=ce["pyl_state"], detected_at=ce["detected_at"],
         faults=faults, safe_stop=safe_stop, wrench_m=wr["out"]["m"],
         wrench_sigma_m=wr["out"]["sigma_m"], wrench_c=wr["out"]["c"],
         wrench_sigma_c=wr["out"]["sigma_c"], wrench_p_pyl=wr["out"]["p_pyl"],
         wrench_event=wr["out"]["event"], wrench_event_time=wr["out"]["event_time"],
-        wrench_chi2=wr["out"]["chi2_h"], wrench_innov_z=wr["out"]["innov_z"]))
+        wrench_chi2=wr["out"]["chi2_h"], wrench_innov_z=wr["out"]["innov_z"],
+        terrain_n=ter.n, terrain_angles=ca.vertcat(alpha, beta)))
     # cse: the leg Jacobians and their J^-T are built by the leg kinematics, eq. 20 (twice: the
     # paper's estimator reads the raw torques, the wrench estimator the offset-corrected ones)
     # and the leg dynamics; merging the identical subexpressions removes ~14 % of the tick's
@@ -734,9 +789,10 @@ def build_actuate_function() -> ca.Function:
     is_b = M["pair"] > 0.5
     (fa, ha), (fb, hb) = TROT_PAIRS
     new = ca.SX.zeros(3 * N_LEGS)
+    R_WT = terrain_rotation(M["terrain_n"])   # the MPC solved in the terrain frame T (issue 10)
     for leg, (src_a, src_b) in {fa: (0, None), ha: (1, None), fb: (None, 0), hb: (None, 1)}.items():
         src = src_a if src_a is not None else src_b
-        f = u0[3 * src:3 * src + 3]
+        f = R_WT @ u0[3 * src:3 * src + 3]
         on = is_b if src_b is not None else 1 - is_b
         new[3 * leg:3 * leg + 3] = on * f
     # solved: 1 new forces, 0 no solve this tick (hold), -1 the QP failed (fallback).

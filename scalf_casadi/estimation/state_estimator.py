@@ -7,7 +7,10 @@
   ``velocity_gain``, each leg weighted by :func:`odometry_trust`); the last term removes the rolling of the foot sphere, whose centre moves at
   ``r * w_calf`` over a stationary contact point (0.02 m/s of bias at 0.5 m/s without it).
 - Height above the stance feet: ``-(R_WB p_BF)_z + foot radius`` averaged over stance legs,
-  blended with the integrated vertical velocity (gain ``height_gain``).
+  blended with the integrated vertical velocity (gain ``height_gain``). On inclined ground
+  (issue 10, ``normal`` = the terrain estimate's unit normal n) both are taken along n:
+  ``-n . (R_WB p_BF) + foot radius`` and ``n . v``, so the height is the trunk centre's distance
+  from the estimated ground plane under it (with n = e_z: the flat-ground expressions).
 - Horizontal position: integrated velocity (odometry; drifts, as on a real robot).
 All of it CasADi expressions: part of the controller graph, hence of the generated C.
 """
@@ -62,7 +65,7 @@ class TrunkEstimate:
 
 
 def estimate_trunk(quat, gyro, acc, q, dq, trust, p_prev, v_prev, leg_kin: ca.Function,
-                   dt, velocity_gain, height_gain, foot_radius) -> TrunkEstimate:
+                   dt, velocity_gain, height_gain, foot_radius, normal=None) -> TrunkEstimate:
     """One estimator step.
 
     Args:
@@ -73,6 +76,8 @@ def estimate_trunk(quat, gyro, acc, q, dq, trust, p_prev, v_prev, leg_kin: ca.Fu
         p_prev, v_prev: (3,) previous position (m) and velocity (m/s), W.
         leg_kin: Function q(12) -> (p_foot_B (12,), J (12, 3), Jw (12, 3)) stacked by leg.
         dt: tick, s. velocity_gain, height_gain: filter gains, 1/s. foot_radius: m.
+        normal: (3,) unit normal of the ground, W, along which the height is taken (None:
+            world z, flat ground).
     """
     R = quat_to_rot(quat)
     p_flat, J_stack, Jw_stack = leg_kin(q)
@@ -88,14 +93,17 @@ def estimate_trunk(quat, gyro, acc, q, dq, trust, p_prev, v_prev, leg_kin: ca.Fu
         w_calf_W = R @ (gyro + Jw_stack[3 * i:3 * i + 3, :] @ dq[3 * i:3 * i + 3])
         roll_W = ca.cross(w_calf_W, ca.vertcat(0, 0, foot_radius))
         v_leg += stance[i] * (-(R @ (ca.cross(gyro, p_i) + v_BF[i, :].T)) + roll_W)
-        z_leg += stance[i] * (-(R @ p_i)[2] + foot_radius)
+        r_W = R @ p_i
+        z_i = r_W[2] if normal is None else ca.dot(normal, r_W)
+        z_leg += stance[i] * (-z_i + foot_radius)
     v_leg /= n_st
     z_leg /= n_st
     a_W = R @ acc + ca.vertcat(0, 0, -GRAVITY)
     v_pred = v_prev + dt * a_W
     confidence = ca.fmin(ca.sum1(trust), 1)  # no trusted leg: integrate the IMU alone
     v_new = v_pred + confidence * ca.fmin(velocity_gain * dt, 1) * (v_leg - v_pred)
-    z_pred = p_prev[2] + dt * v_new[2]
+    v_n = v_new[2] if normal is None else ca.dot(normal, v_new)
+    z_pred = p_prev[2] + dt * v_n
     z_new = z_pred + confidence * ca.fmin(height_gain * dt, 1) * (z_leg - z_pred)
     p_new = ca.vertcat(p_prev[0:2] + dt * v_new[0:2], z_new)
     return TrunkEstimate(R_WB=R, rpy=rot_to_rpy(R), w_B=gyro, w_W=R @ gyro, p_W=p_new, v_W=v_new,

@@ -43,6 +43,8 @@ BOX_DEPTH_M = 0.5
 """Thickness of the inclined box, m (its bottom lies below the floor)."""
 TOP_LENGTH_M = 20.0
 """Length of the upper flat box along the fall line, m."""
+NOSLIP_ITERATIONS = 10
+"""MuJoCo ``opt.noslip_iterations`` of an inclined scene (see :func:`add_terrain`)."""
 HIP_FOOTPRINT_M = (0.6, 0.265)
 """Half length and half width of the hip rectangle (models/scalf3: hips at x = +-0.6, the
 thighs at y = +-0.265), m: where the truth plane under the robot is sampled."""
@@ -220,6 +222,10 @@ def add_terrain(spec: mujoco.MjSpec, cfg: TerrainConfig) -> None:
             g.quat = _quat_of(R)
             g.friction = floor.friction
             g.material = floor.material
+    # MuJoCo's soft friction lets a loaded foot creep under a sustained tangential force (the
+    # support along a slope: measured 0.04 m/s at 25-50 % of the cone, standing on 15 deg); the
+    # no-slip post-solver removes that creep. Flat scenes keep the scene's solver as it is.
+    spec.option.noslip_iterations = NOSLIP_ITERATIONS
     _place_home(spec, geo)
 
 

@@ -43,6 +43,7 @@ ESTIMATE_CHANNELS: dict[str, tuple[str, int]] = {
     "wrench_com": ("wrench_c", 2), "wrench_sigma_com": ("wrench_sigma_c", 2),
     "wrench_p_pyl": ("wrench_p_pyl", 2), "wrench_event": ("wrench_event", 1),
     "wrench_event_time": ("wrench_event_time", 1),
+    "est_terrain_n": ("terrain_n", 3),
 }
 """Log channel -> (ESTIMATE field, number of its first scalars logged; None: all)."""
 

@@ -10,7 +10,8 @@ truth_rpy          (N, 3)    rad     roll, pitch, yaw of B in W (MuJoCo; metrics
 truth_p_W          (N, 3)    m       trunk-centre position in W (MuJoCo)
 truth_v_H          (N, 3)    m/s     trunk-centre velocity in the heading frame H (MuJoCo)
 truth_yaw_rate     (N,)      rad/s   yaw rate (MuJoCo)
-truth_height       (N,)      m       trunk-centre height above the floor (MuJoCo)
+truth_height       (N,)      m       trunk-centre height above the floor (MuJoCo; inclined
+                                     terrain: along the normal of the ground under it)
 truth_fz           (N, 4)    N       vertical contact force on each foot (MuJoCo)
 est_rpy            (N, 3)    rad     controller's attitude estimate
 est_v_H            (N, 3)    m/s     controller's velocity estimate, H
@@ -47,6 +48,7 @@ wrench_p_pyl       (N, 2)    m       position of the last payload change, B
 wrench_event       (N,)      1       event confirmed at the tick (0 none, 1 load, 2 unload,
                                      3 impact; estimation/events.py EVENT_KINDS)
 wrench_event_time  (N,)      s       estimated onset of that event (-1 none)
+est_terrain_n      (N, 3)    1       controller's ground-plane normal estimate, W (issue 10)
 tick_us            (N,)      us      wall time of the controller tick (MPC included)
 plant_us           (N,)      us      wall time of the plant step
 mpc_t              (M,)      s       time of each MPC solve
