@@ -601,6 +601,13 @@ class ControllerTerrainConfig:
     follow_roll: float = spec(1.0, "fraction of the terrain's roll (about the trunk's heading) the "
                               "trunk reference follows: 1 parallel to the terrain, 0 level in W",
                               ge=0.0, le=1.0)
+    contact_speed: float = spec(0.15, "contact-aware stance on uneven ground: a scheduled "
+                                "stance foot not yet sensed down counts as down once it is "
+                                "slower than this in W (the late swing reaches down at ~0.9 "
+                                "m/s; control/contact.py foot_resting), m/s (0: off)", ge=0.0,
+                                le=1.0)
+    contact_reach: float = spec(0.05, "clearance above the estimated ground plane within which "
+                                "that test applies, m", gt=0.0, le=0.3)
 
 
 @dataclass(frozen=True)

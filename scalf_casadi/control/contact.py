@@ -50,8 +50,30 @@ def foot_clearance(p_BF, R_WB, height, foot_radius, normal=None) -> ca.SX:
     return ca.vertcat(*[up(R_WB @ p_BF[i, :].T) + height - foot_radius for i in range(N_LEGS)])
 
 
+def foot_resting(p_BF, J_stack, dq, R_WB, gyro, v_W, clearance, speed_max, reach) -> ca.SX:
+    """Feet (4,) at rest in W near the estimated ground (issue 10): speed below ``speed_max``
+    (m/s) and clearance below ``reach`` (m).
+
+    On uneven ground (a ramp's kink) a foot can stand on ground higher than the plane the
+    controller estimates: its clearance stays above the contact clearance and only the time-out
+    would give it its force. A late foot that reaches down at the end-of-swing speed (about
+    h_step 2 pi / T, 0.94 m/s) and stops is on the ground.
+
+    Args:
+        p_BF: (4, 3) foot centres relative to the trunk centre, B, m. J_stack: (12, 3) foot
+        Jacobians stacked by leg, B. dq: (12,) rad/s. R_WB: (3, 3). gyro: (3,) rad/s, B.
+        v_W: (3,) trunk velocity estimate (last tick), W, m/s. clearance: (4,) m.
+    """
+    out = []
+    for i in range(N_LEGS):
+        p_i = p_BF[i, :].T
+        v_i = v_W + R_WB @ (ca.cross(gyro, p_i) + J_stack[3 * i:3 * i + 3, :] @ dq[3 * i:3 * i + 3])
+        out.append(ca.logic_and(ca.norm_2(v_i) < speed_max, clearance[i] < reach))
+    return ca.vertcat(*out)
+
+
 def contact_update(contact_prev, stance, stance_prev, trotting, t_in_stance, clearance,
-                   enabled, clearance_max, timeout) -> ca.SX:
+                   enabled, clearance_max, timeout, resting=None) -> ca.SX:
     """Latched contact flags (4,) of the scheduled stance legs (1 in contact, 0 otherwise).
 
     Args:
@@ -61,12 +83,16 @@ def contact_update(contact_prev, stance, stance_prev, trotting, t_in_stance, cle
         clearance: (4,) foot clearance (:func:`foot_clearance`), m.
         enabled: 1 contact-aware; 0 the clock (contact = scheduled stance).
         clearance_max: contact clearance c_0, m. timeout: t_out, s.
+        resting: (4,) 1 for feet at rest near the ground (:func:`foot_resting`; None: not
+            used), which count as in contact too.
     """
     out = ca.SX.zeros(N_LEGS)
     for i in range(N_LEGS):
         touchdown = ca.logic_and(stance[i] > 0.5, stance_prev[i] < 0.5)
         held = ca.if_else(touchdown, 0, contact_prev[i])
         sensed = ca.logic_or(clearance[i] < clearance_max, t_in_stance >= timeout)
+        if resting is not None:
+            sensed = ca.logic_or(sensed, resting[i])
         aware = stance[i] * ca.logic_or(held > 0.5, sensed)
         out[i] = ca.if_else(ca.logic_and(enabled > 0.5, trotting), aware, stance[i])
     return out

@@ -25,7 +25,8 @@ import casadi as ca
 import numpy as np
 
 from scalf_casadi.config import ControllerConfig, ScenarioConfig
-from scalf_casadi.control.contact import contact_update, foot_clearance, late_swing_time
+from scalf_casadi.control.contact import (contact_update, foot_clearance, foot_resting,
+                                          late_swing_time)
 from scalf_casadi.control.gait import strike_shift, trot_phase
 from scalf_casadi.control.mpc import MpcProblem, MpcSolver
 from scalf_casadi.control.stand import distribute_wrench, stand_wrench
@@ -156,6 +157,9 @@ CTRL_PARAMS = Layout("controller_params", [
     Field("terrain_tau", 1, "s", "low-pass time constant of the estimated ground normal"),
     Field("follow_pitch", 1, "1", "fraction of the terrain's pitch the trunk reference follows"),
     Field("follow_roll", 1, "1", "fraction of the terrain's roll the trunk reference follows"),
+    Field("contact_speed", 1, "m/s", "contact-aware stance: a late foot slower than this in W "
+          "(and within contact_reach of the ground) is down"),
+    Field("contact_reach", 1, "m", "contact-aware stance: clearance bound of that test"),
 ])
 """Gains and robot constants of the tick (FMU parameters)."""
 
@@ -313,7 +317,8 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         strike_swing_min=cfg.gait.strike_swing_min, strike_remaining=cfg.gait.strike_remaining,
         k_i=cfg.swing.k_i, i_limit=cfg.swing.i_limit, i_error_max=cfg.swing.i_error_max,
         terrain_estimate=float(cfg.terrain.estimate), terrain_tau=cfg.terrain.time_constant,
-        follow_pitch=cfg.terrain.follow_pitch, follow_roll=cfg.terrain.follow_roll))
+        follow_pitch=cfg.terrain.follow_pitch, follow_roll=cfg.terrain.follow_roll,
+        contact_speed=cfg.terrain.contact_speed, contact_reach=cfg.terrain.contact_reach))
 
 
 def wrench_estimator(cfg: ControllerConfig, robot: RobotDescription) -> WrenchEstimator:
@@ -380,20 +385,24 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     gait = trot_phase(t, period, P["stand_time"], gait_shift)
     # Contact-aware stance (control/contact.py): a scheduled stance leg gets forces and odometry
     # weight once its foot is sensed down (kinematics, the last tick's height).
-    p_pre = ca.reshape(leg_kin(S["q"])[0], 3, N_LEGS).T
+    kin_pre = leg_kin(S["q"])
+    p_pre = ca.reshape(kin_pre[0], 3, N_LEGS).T
     stance_prev = ca.if_else(M["pair"] < 0, ca.DM.ones(N_LEGS),
                              ca.vertcat(*_stance_of_pair(M["pair"])))
     t_in_stance = period / 2 - gait.t_switch
-    contact = contact_update(M["contact"], gait.stance, stance_prev, gait.trotting, t_in_stance,
-                             foot_clearance(p_pre, R_pre, M["p"][2], P["foot_radius"],
-                                            M["terrain_n"]),
-                             P["contact_aware"], P["contact_clearance"], P["contact_timeout"])
-    late = gait.stance - contact          # scheduled stance, not yet in contact
-    trust = odometry_trust(gait.stance, gait.trotting, t_in_stance, period / 2) * contact
     # Issue 8: attitude and joint velocities from the controller's own filters if selected.
     dq_diff = difference_velocity(S["q"], M["q_prev"], M["dq_est"], dt,
                                   P["joint_velocity_cutoff"], M["t"] < 0.5 * dt)
     dq = ca.if_else(P["joint_velocity_difference"] > 0.5, dq_diff, S["dq"])
+    clearance = foot_clearance(p_pre, R_pre, M["p"][2], P["foot_radius"], M["terrain_n"])
+    # Issue 10: a late foot at rest near the ground is down (uneven ground, control/contact.py).
+    resting = foot_resting(p_pre, kin_pre[1], dq, R_pre, S["gyro"], M["v"], clearance,
+                           P["contact_speed"], P["contact_reach"])
+    contact = contact_update(M["contact"], gait.stance, stance_prev, gait.trotting, t_in_stance,
+                             clearance, P["contact_aware"], P["contact_clearance"],
+                             P["contact_timeout"], resting)
+    late = gait.stance - contact          # scheduled stance, not yet in contact
+    trust = odometry_trust(gait.stance, gait.trotting, t_in_stance, period / 2) * contact
     att = predict_attitude(M["att_quat"], M["gyro_bias"], M["att_ready"], S["gyro"], S["acc"],
                            dt)
     est = estimate_trunk(ca.if_else(use_filter, att.quat, S["quat"]),

@@ -110,7 +110,7 @@ CTRL_RANGES: dict[str, Range] = {
     "k_i": (0.0, 5.0), "i_limit": (0.0, 0.2), "i_error_max": (1e-6, 2.0),
     # Terrain (issue 10, controller.terrain.*)
     "terrain_estimate": (0.0, 1.0), "terrain_tau": (1e-3, 5.0), "follow_pitch": (0.0, 1.0),
-    "follow_roll": (0.0, 1.0),
+    "follow_roll": (0.0, 1.0), "contact_speed": (0.0, 1.0), "contact_reach": (1e-6, 0.3),
 }
 """Inclusive ranges of ``CTRL_PARAMS`` (strictly positive values get a small positive min)."""
 
