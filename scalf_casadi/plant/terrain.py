@@ -164,7 +164,26 @@ class TerrainGeometry:
         c, s = np.cos(yaw)[..., None], np.sin(yaw)[..., None]
         xs = p_W[..., None, 0] + c * corners[:, 0] - s * corners[:, 1]
         ys = p_W[..., None, 1] + s * corners[:, 0] + c * corners[:, 1]
-        zs = self.height(np.stack([xs, ys], axis=-1))
+        return self.plane_through(np.stack([xs, ys], axis=-1))
+
+    def on_one_piece(self, p_W: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+        """Whether (...,) the four hips stand over one piece of the ground (no kink between
+        them; always on a slope)."""
+        p_W, yaw = np.asarray(p_W, dtype=float), np.asarray(yaw, dtype=float)
+        lx, ly = HIP_FOOTPRINT_M
+        corners = np.array([[lx, ly], [lx, -ly], [-lx, ly], [-lx, -ly]])
+        c, s = np.cos(yaw)[..., None], np.sin(yaw)[..., None]
+        xs = p_W[..., None, 0] + c * corners[:, 0] - s * corners[:, 1]
+        ys = p_W[..., None, 1] + s * corners[:, 0] + c * corners[:, 1]
+        g = self.grade(np.stack([xs, ys], axis=-1))
+        return np.all(g == g[..., 0:1], axis=-1)
+
+    def plane_through(self, xy: np.ndarray) -> np.ndarray:
+        """Normal (..., 3) of the least-squares plane through the ground under the horizontal
+        points ``xy`` (..., K, 2) (K >= 3, not on one line), W."""
+        xy = np.asarray(xy, dtype=float)
+        xs, ys = xy[..., 0], xy[..., 1]
+        zs = self.height(xy)
         dx, dy = xs - xs.mean(-1, keepdims=True), ys - ys.mean(-1, keepdims=True)
         dz = zs - zs.mean(-1, keepdims=True)
         sxx, sxy, syy = (dx * dx).sum(-1), (dx * dy).sum(-1), (dy * dy).sum(-1)

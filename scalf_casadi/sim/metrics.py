@@ -28,6 +28,7 @@ import numpy as np
 
 from scalf_casadi.config import ScenarioConfig
 from scalf_casadi.sim.log import RunLog
+from scalf_casadi.sim.terrain_metrics import terrain_metrics
 
 ATTITUDE_WINDOW_S = 1.0
 """Roll and pitch statistics use ticks with ``t >= 1 s``."""
@@ -170,6 +171,8 @@ def compute_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
                     "mass_calibration": calib["mass_calibration"]},
         **event_metrics(log, cfg),
         "impacts": impact_metrics(log, cfg),
+        # Issue 10: runs on inclined terrain also get sim/terrain_metrics.py's figures.
+        **({"terrain": terrain_metrics(log, cfg)} if cfg.terrain.kind != "flat" else {}),
     }
 
 
