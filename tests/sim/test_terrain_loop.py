@@ -1,0 +1,60 @@
+"""Closed-loop trots on inclined ground (issue 10), assertions on ground truth.
+
+The controller is not told the terrain; it estimates the plane through its stance feet
+(estimation/terrain.py). Figures about the terrain come from sim/terrain_metrics.py. Nothing was
+tuned on these runs (the estimator's time constant, the foothold's gravity-line shift and the
+contact test were set from the physics and checked on slope-up at 4-5 s while developing).
+"""
+
+import numpy as np
+import pytest
+
+from scalf_casadi.config import load_scenario
+from scalf_casadi.sim.loop import simulate
+from scalf_casadi.sim.metrics import compute_metrics
+
+pytestmark = pytest.mark.slow
+
+
+def run(name, *overrides):
+    cfg = load_scenario(name, list(overrides))
+    log = simulate(cfg)
+    return log, compute_metrics(log, cfg)
+
+
+def check_terrain_run(m, v_cmd):
+    t = m["terrain"]
+    assert not m["fell"] and m["completed"]
+    assert t["roll_deg"]["rms"] < 2.0 and t["pitch_deg"]["rms"] < 2.0
+    assert t["slope_error_deg"]["rms"] < 1.0
+    v = np.array(t["velocity_mps"]["mean"])
+    speed = np.hypot(*v_cmd)
+    if speed > 0:
+        assert np.linalg.norm(v - v_cmd) <= 0.15 * speed
+    else:
+        assert np.linalg.norm(v) < 0.05
+
+
+def test_slope_up():
+    _, m = run("slope-up", "duration=6")
+    check_terrain_run(m, (0.3, 0.0))
+    assert m["terrain"]["slope_deg"]["estimate"] == pytest.approx(15.0, abs=1.0)
+    # the trunk follows the terrain's pitch (nose up 15 deg in W)
+    assert m["pitch_deg"]["rms"] == pytest.approx(15.0, abs=1.0)
+    assert abs(m["terrain"]["height_m"]["mean"] - 0.7) < 0.02
+
+
+def test_slope_side():
+    _, m = run("slope-side", "duration=5")
+    check_terrain_run(m, (0.0, 0.0))
+    assert m["terrain"]["slope_deg"]["estimate"] == pytest.approx(10.0, abs=1.0)
+    assert m["roll_deg"]["rms"] == pytest.approx(10.0, abs=1.0)
+
+
+def test_ramp():
+    """A shorter ramp than the scenario's (1 m at 1 m): the whole robot crosses both kinks."""
+    log, m = run("ramp", "duration=10", "terrain.ramp_start_m=1.0", "terrain.ramp_length_m=1.0")
+    check_terrain_run(m, (0.3, 0.0))
+    # the trunk got to the upper flat part with all four hips (rise 0.21 m)
+    assert log["truth_p_W"][-1, 0] > 2.0 + 0.6
+    assert log["truth_p_W"][-1, 2] == pytest.approx(0.7 + np.tan(np.radians(12.0)), abs=0.03)
