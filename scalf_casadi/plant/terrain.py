@@ -270,10 +270,12 @@ def footprint_ok(cfg: TerrainConfig) -> bool:
 
 
 def contact_stats(model: mujoco.MjModel, data: mujoco.MjData, foot_geoms: np.ndarray,
-                  friction: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  friction: float, min_force: float = 1.0
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per foot (truth, for the terrain experiments): normal force (4,) N, friction-cone use
-    |F_t| / (mu F_n) (4,) (0 without contact), and the foot's tangential speed over the ground
-    while it carries load (4,) m/s (slip; 0 without contact)."""
+    |F_t| / (mu F_n) (4,) and the tangential speed of the foot sphere's material point at the
+    contact (4,) m/s (slip; rolling is not slip), both 0 for a foot whose contact carries less
+    than ``min_force`` N (in the air, or touching down)."""
     fn, use, slip = np.zeros(4), np.zeros(4), np.zeros(4)
     wrench = np.zeros(6)
     vel = np.zeros(6)
@@ -284,7 +286,7 @@ def contact_stats(model: mujoco.MjModel, data: mujoco.MjData, foot_geoms: np.nda
         if leg is None:
             continue
         mujoco.mj_contactForce(model, data, k, wrench)
-        if wrench[0] <= 1.0:
+        if wrench[0] <= min_force:
             continue
         fn[leg] += wrench[0]
         use[leg] = max(use[leg], math.hypot(wrench[1], wrench[2]) / (friction * wrench[0]))

@@ -52,9 +52,13 @@ def test_slope_side():
 
 
 def test_ramp():
-    """A shorter ramp than the scenario's (1 m at 1 m): the whole robot crosses both kinks."""
-    log, m = run("ramp", "duration=10", "terrain.ramp_start_m=1.0", "terrain.ramp_length_m=1.0")
+    """The scenario as shipped (16 s): the whole robot crosses both kinks. Across a kink the
+    plane under the hips (the truth) and any plane through the feet differ by ~1 deg: the
+    overall rms is 0.97 deg, 0.32 deg while the four hips stand on one piece."""
+    log, m = run("ramp")
     check_terrain_run(m, (0.3, 0.0))
-    # the trunk got to the upper flat part with all four hips (rise 0.21 m)
-    assert log["truth_p_W"][-1, 0] > 2.0 + 0.6
-    assert log["truth_p_W"][-1, 2] == pytest.approx(0.7 + np.tan(np.radians(12.0)), abs=0.03)
+    assert m["terrain"]["slope_error_deg"]["rms_sections"] < 0.5
+    # the trunk got to the upper flat part with all four hips (rise 0.32 m)
+    assert log["truth_p_W"][-1, 0] > 3.0 + 0.6
+    assert log["truth_p_W"][-1, 2] == pytest.approx(0.7 + 1.5 * np.tan(np.radians(12.0)),
+                                                    abs=0.03)
