@@ -9,7 +9,8 @@
 - Height above the stance feet: ``-(R_WB p_BF)_z + foot radius`` averaged over stance legs,
   blended with the integrated vertical velocity (gain ``height_gain``). On inclined ground
   (issue 10, ``normal`` = the terrain estimate's unit normal n) both are taken along n:
-  ``-n . (R_WB p_BF) + foot radius`` and ``n . v``, so the height is the trunk centre's distance
+  ``-n . (R_WB p_BF) + foot radius`` and ``n . v`` (and the foot's rolling term about
+  ``r n``), so the height is the trunk centre's distance
   from the estimated ground plane under it (with n = e_z: the flat-ground expressions).
 - Horizontal position: integrated velocity (odometry; drifts, as on a real robot).
 All of it CasADi expressions: part of the controller graph, hence of the generated C.
@@ -91,7 +92,9 @@ def estimate_trunk(quat, gyro, acc, q, dq, trust, p_prev, v_prev, leg_kin: ca.Fu
     for i in range(N_LEGS):
         p_i = p_BF[i, :].T
         w_calf_W = R @ (gyro + Jw_stack[3 * i:3 * i + 3, :] @ dq[3 * i:3 * i + 3])
-        roll_W = ca.cross(w_calf_W, ca.vertcat(0, 0, foot_radius))
+        # the contact point lies r along the ground normal below the foot centre (flat: e_z)
+        up = ca.vertcat(0, 0, foot_radius) if normal is None else foot_radius * normal
+        roll_W = ca.cross(w_calf_W, up)
         v_leg += stance[i] * (-(R @ (ca.cross(gyro, p_i) + v_BF[i, :].T)) + roll_W)
         r_W = R @ p_i
         z_i = r_W[2] if normal is None else ca.dot(normal, r_W)
