@@ -12,7 +12,7 @@ from scalf_casadi import config as C
 from scalf_casadi.config import ConfigError, config_from_dict
 
 TOP = ("name, description, duration, seed, command, robot, plant, payload, pendulum, moving_load, "
-       "noise, controller, faults")
+       "noise, terrain, controller, faults")
 MPC = "horizon, dt, decimation, mu, fz_max, weights"
 
 CASES = [

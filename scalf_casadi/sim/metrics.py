@@ -172,7 +172,8 @@ def compute_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
         **event_metrics(log, cfg),
         "impacts": impact_metrics(log, cfg),
         # Issue 10: runs on inclined terrain also get sim/terrain_metrics.py's figures.
-        **({"terrain": terrain_metrics(log, cfg)} if cfg.terrain.kind != "flat" else {}),
+        **({"terrain": terrain_metrics(log, cfg, ATTITUDE_WINDOW_S, VELOCITY_WINDOW_S)}
+           if cfg.terrain.kind != "flat" else {}),
     }
 
 

@@ -10,12 +10,12 @@ piece of the ground). Against it (its frame T: z along its normal, no yaw,
 R_WT = Ry(beta) Rx(alpha)):
 
 * ``roll_deg`` / ``pitch_deg`` about the terrain: roll and pitch of R_WT^T R_WB (truth), from
-  :data:`~scalf_casadi.sim.metrics.ATTITUDE_WINDOW_S` on ({rms, max_abs}, deg);
+  the attitude window (1 s) on ({rms, max_abs}, deg);
 * ``slope_error_deg``: angle between the controller's normal (``est_terrain_n``) and the truth's
   ({rms, max}, deg) and the mean inclination of each (``slope_deg`` {truth, estimate});
 * ``velocity_mps``: the trunk velocity along the terrain in the terrain heading frame (T turned
   by the trunk's yaw in T, the frame the command is given in on terrain) from
-  :data:`~scalf_casadi.sim.metrics.VELOCITY_WINDOW_S` on ({mean: [vx, vy], command: [vx, vy],
+  the velocity window (2 s) on ({mean: [vx, vy], command: [vx, vy],
   error_ratio: |mean - command| / |command|, NaN for a zero command});
 * ``height_m``: truth height along the normal ({mean, rms_error} against the nominal).
 """
@@ -49,17 +49,17 @@ def _stat(x: np.ndarray) -> dict:
     return {"rms": float(np.sqrt(np.mean(x ** 2))), "max_abs": float(np.max(np.abs(x)))}
 
 
-def terrain_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
-    """The ``terrain`` section of ``metrics.json`` (see the module doc)."""
-    from scalf_casadi.sim.metrics import ATTITUDE_WINDOW_S, VELOCITY_WINDOW_S
-
+def terrain_metrics(log: RunLog, cfg: ScenarioConfig, attitude_window_s: float = 1.0,
+                    velocity_window_s: float = 2.0) -> dict:
+    """The ``terrain`` section of ``metrics.json`` (see the module doc); the windows (start
+    times, s) are ``sim/metrics.py``'s ATTITUDE_WINDOW_S and VELOCITY_WINDOW_S."""
     t = log["t"]
     n_true = truth_normals(log, cfg)
     rpy = log["truth_rpy"]
     R_WT = _tilt_rotations(n_true)
     R_WB = rpy_to_rot(rpy)
     rpy_T = rot_to_rpy(np.einsum("nji,njk->nik", R_WT, R_WB))
-    w = t >= ATTITUDE_WINDOW_S
+    w = t >= attitude_window_s
     att = np.degrees(rpy_T[w])
     n_est = log["est_terrain_n"]
     n_est = n_est / np.linalg.norm(n_est, axis=1, keepdims=True)
@@ -74,7 +74,7 @@ def terrain_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
     v_T = np.einsum("nji,nj->ni", R_WT, v_W)
     cy, sy = np.cos(rpy_T[:, 2]), np.sin(rpy_T[:, 2])
     v_Ht = np.stack([cy * v_T[:, 0] + sy * v_T[:, 1], -sy * v_T[:, 0] + cy * v_T[:, 1]], 1)
-    wv = t >= VELOCITY_WINDOW_S
+    wv = t >= velocity_window_s
     v_mean = v_Ht[wv].mean(axis=0) if wv.any() else np.full(2, NAN)
     cmd = log["command"][wv][:, 0:2].mean(axis=0) if wv.any() else np.full(2, NAN)
     speed = float(np.linalg.norm(cmd))

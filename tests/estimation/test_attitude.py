@@ -212,9 +212,12 @@ def test_outputs_do_not_depend_on_an_ignored_sensor(sense, block, key, value):
 
 def test_filter_selected_estimate_is_the_accelerometer_tilt(sense):
     """At power-on with the filter, the estimated roll and pitch (ESTIMATE.rpy) are the
-    accelerometer's, whatever the quat block says; the MPC's state starts from them."""
+    accelerometer's, whatever the quat block says; the MPC's state starts from them (about
+    flat ground: with the terrain estimator on, x0's attitude is taken about the plane through
+    the feet, issue 10)."""
     fn, robot = sense
-    cfg = load_scenario("trot-in-place", ['controller.estimator.attitude="filter"']).controller
+    cfg = load_scenario("trot-in-place", ['controller.estimator.attitude="filter"',
+                                          "controller.terrain.estimate=false"]).controller
     R = Rotation.from_euler("ZYX", [0.0, 0.02, -0.03]).as_matrix()
     s = SENSORS.pack(dict(quat=[0.9, 0.3, 0.1, 0.3], gyro=np.zeros(3), acc=_specific_force(R),
                           q=np.tile([0.0, 0.8, -1.6], 4), dq=np.zeros(12), tau=np.zeros(12)))
