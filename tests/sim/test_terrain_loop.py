@@ -62,3 +62,16 @@ def test_ramp():
     assert log["truth_p_W"][-1, 0] > 3.0 + 0.6
     assert log["truth_p_W"][-1, 2] == pytest.approx(0.7 + 1.5 * np.tan(np.radians(12.0)),
                                                     abs=0.03)
+
+
+def test_payload_identification_holds_the_height_on_the_slope():
+    """80 kg loaded at 3 s on 15 deg (slope-payload): with eq. 23-24 the trunk sags < 1 cm once
+    identified, without it > 2 cm (docs/terrain.md: 0.26 against 2.50 cm)."""
+    sag = {}
+    for on in ("true", "false"):
+        log, m = run("slope-payload", "duration=10", f"controller.identify_payload={on}")
+        assert not m["fell"]
+        late = log["t"] > 9.0
+        sag[on] = float(np.mean(log["truth_height"][late]) - 0.7)
+    assert abs(sag["true"]) < 0.01
+    assert sag["false"] < -0.02
