@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from scalf_casadi.config import REPO_ROOT, load_scenario
-from scalf_casadi.plant.terrain import contact_stats
+from scalf_casadi.plant.terrain import contact_stats, rot_to_rpy, rpy_to_rot
 from scalf_casadi.sim.loop import simulate
 from scalf_casadi.sim.metrics import compute_metrics
-from scalf_casadi.sim.terrain_metrics import terrain_metrics
+from scalf_casadi.sim.terrain_metrics import terrain_metrics, tilt_rotations, truth_normals
 
 SLOPE = ["terrain.kind=slope", "terrain.slope_deg=15", "terrain.heading_deg=0"]
 STANCE_FORCE_N = 300.0
@@ -63,10 +63,9 @@ def payload_case(identify: bool, realism: str) -> dict:
     load = cfg.payload.load_time
     after = t >= load + 6.0    # identification done (detection + settle + samples, ~5 s)
     dt = float(np.median(np.diff(t)))
-    from scalf_casadi.sim.terrain_metrics import _tilt_rotations, truth_normals
-    from scalf_casadi.plant.terrain import rot_to_rpy, rpy_to_rot
     n = truth_normals(log, cfg)
-    rpy_T = rot_to_rpy(np.einsum("nji,njk->nik", _tilt_rotations(n), rpy_to_rot(log["truth_rpy"])))
+    rpy_T = rot_to_rpy(np.einsum("nji,njk->nik", tilt_rotations(n),
+                                 rpy_to_rot(log["truth_rpy"])))
     pitch_T = np.degrees(rpy_T[:, 1])
     h_err = log["truth_height"] - cfg.controller.height
     return dict(

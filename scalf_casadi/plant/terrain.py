@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from scalf_casadi.config import TRUNK_HALF_LENGTH, TRUNK_HALF_WIDTH, TerrainConfig
+from scalf_casadi.config import TerrainConfig
 
 TERRAIN_GEOMS = ("terrain_ramp", "terrain_top")
 """Names of the geoms a ramp adds (static, in the world body)."""
@@ -261,12 +261,6 @@ def _place_home(spec: mujoco.MjSpec, geo: TerrainGeometry) -> None:
         qpos[0:3] = p.tolist()
         qpos[3:7] = _quat_of(R).tolist()
         key.qpos = qpos
-
-
-def footprint_ok(cfg: TerrainConfig) -> bool:
-    """Whether the robot's footprint at the origin lies on the lower flat part of a ramp."""
-    return cfg.kind != "ramp" or cfg.ramp_start_m > math.hypot(TRUNK_HALF_LENGTH,
-                                                               TRUNK_HALF_WIDTH)
 
 
 def contact_stats(model: mujoco.MjModel, data: mujoco.MjData, foot_geoms: np.ndarray,

@@ -31,7 +31,7 @@ from scalf_casadi.sim.log import RunLog
 NAN = float("nan")
 
 
-def _tilt_rotations(n: np.ndarray) -> np.ndarray:
+def tilt_rotations(n: np.ndarray) -> np.ndarray:
     """R_WT (N, 3, 3) of unit normals (N, 3) (Ry(beta) Rx(alpha))."""
     a = np.arctan2(-n[:, 1], np.hypot(n[:, 0], n[:, 2]))
     b = np.arctan2(n[:, 0], n[:, 2])
@@ -56,7 +56,7 @@ def terrain_metrics(log: RunLog, cfg: ScenarioConfig, attitude_window_s: float =
     t = log["t"]
     n_true = truth_normals(log, cfg)
     rpy = log["truth_rpy"]
-    R_WT = _tilt_rotations(n_true)
+    R_WT = tilt_rotations(n_true)
     R_WB = rpy_to_rot(rpy)
     rpy_T = rot_to_rpy(np.einsum("nji,njk->nik", R_WT, R_WB))
     w = t >= attitude_window_s

@@ -22,7 +22,8 @@ def unit(v):
 def test_plane_fit_recovers_the_normal():
     rng = np.random.default_rng(0)
     n = unit([0.15, -0.25, 1.0])
-    xy = np.array([[0.6, 0.27], [0.6, -0.27], [-0.6, 0.27], [-0.6, -0.27]]) + rng.normal(0, 0.05, (4, 2))
+    xy = (np.array([[0.6, 0.27], [0.6, -0.27], [-0.6, 0.27], [-0.6, -0.27]])
+          + rng.normal(0, 0.05, (4, 2)))
     z = 0.3 - (n[0] * xy[:, 0] + n[1] * xy[:, 1]) / n[2]
     got = np.array(ca.DM(fit_plane_normal(ca.DM(np.column_stack([xy, z]))))).ravel()
     np.testing.assert_allclose(got, n, atol=1e-5)   # the fit's 1e-6 m^2 regularisation

@@ -36,8 +36,7 @@ def test_flat_scene_is_the_scene_file():
         m = build_model(scene, Disturbances(), cfg)
         assert m.ngeom == ref.ngeom and m.opt.noslip_iterations == ref.opt.noslip_iterations
         np.testing.assert_array_equal(m.key_qpos, ref.key_qpos)
-        np.testing.assert_array_equal(m.geom_xpos if hasattr(m, "geom_xpos") else m.geom_pos,
-                                      ref.geom_pos)
+        np.testing.assert_array_equal(m.geom_pos, ref.geom_pos)
         np.testing.assert_array_equal(m.geom_quat, ref.geom_quat)
     plant = plant_of()
     assert plant.terrain is None and plant.ground_geoms == [plant.floor_geom]
@@ -76,9 +75,9 @@ def test_ramp_surface_is_continuous_at_the_kinks():
     assert len(plant.ground_geoms) == 3
 
 
-def test_inclined_scene_holds_a_standing_foot():
-    """MuJoCo's soft friction creeps under a sustained tangential force; the inclined scenes
-    run the no-slip solver: a box of the foot's material standing on the 15 deg slope stays."""
+def test_inclined_scenes_run_the_no_slip_solver():
+    """MuJoCo's soft friction creeps under a sustained tangential force (a robot standing on
+    15 deg: 0.04 m/s); inclined scenes run the no-slip solver, flat ones keep the scene's."""
     plant = plant_of("terrain.kind=slope", "terrain.slope_deg=15")
     assert plant.model.opt.noslip_iterations > 0
 
