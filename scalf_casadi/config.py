@@ -542,6 +542,13 @@ class WrenchConfig:
     actuator_lag: float = spec(0.01, "first-order actuator lag the calibration assumes between "
                                "the controller's torque command and the torque sensor, s",
                                ge=0.0, le=0.2)
+    sigma_friction: tuple[float, float] = spec(
+        (0.0, 0.0), "friction-aware balance (beyond the paper): prior std of the joint friction "
+        "[Coulomb N m, viscous N m s/rad] estimated online with the mass (the torque sensors, "
+        "load cells on the cylinders, do not see it); 0: that term is not estimated", length=2,
+        ge=0.0, le=1000.0)
+    friction_velocity: float = spec(0.05, "friction-aware balance: velocity scale of the "
+                                    "Coulomb pattern tanh(dq / v), rad/s", gt=0.0, le=10.0)
 
 
 @dataclass(frozen=True)

@@ -66,6 +66,8 @@ attitude_limit: roll or pitch passed ``safe_tilt``: the controller latches a dam
 
 _WRENCH_SHARED = {"dt": "dt", "m_nominal": "trunk_mass"}
 """Wrench-estimator parameters that are controller parameters already (name -> CTRL_PARAMS)."""
+_WRENCH_LATE = ("sigma_friction", "friction_velocity")
+"""Wrench-estimator parameters added later: their block is at the end of CTRL_PARAMS."""
 
 CTRL_PARAMS = Layout("controller_params", [
     Field("dt", 1, "s", "controller tick"),
@@ -131,7 +133,8 @@ CTRL_PARAMS = Layout("controller_params", [
     # Issue 9, wrench estimator (estimation/wrench.py, estimation/torque_offset.py):
     Field("com_method", 1, "", "CoM and mass estimator used: 0 paper (eq. 17-24), 1 wrench"),
     *[Field("wrench_" + f.name, f.size, f.unit, "wrench estimator: " + f.doc)
-      for f in WRENCH_PARAMS.fields if f.name not in _WRENCH_SHARED],
+      for f in WRENCH_PARAMS.fields if f.name not in _WRENCH_SHARED
+      and f.name not in _WRENCH_LATE],
     Field("torque_offset_time", 1, "s", "torque-offset calibration: averaging time (0: off)"),
     Field("actuator_lag", 1, "s", "torque-offset calibration: assumed actuator time constant"),
     # Issue 8, contact-aware stance (control/contact.py):
@@ -148,6 +151,9 @@ CTRL_PARAMS = Layout("controller_params", [
     Field("k_i", 2, "1", "integral gains (x, y) of the velocity error in eq. 10's landing point"),
     Field("i_limit", 2, "m", "bound of the integral's landing-point offset (x, y)"),
     Field("i_error_max", 1, "m/s", "velocity error clip of the integral (pushes do not wind it)"),
+    # Issue 9 follow-up, wrench estimator: friction-aware balance (estimation/wrench.py):
+    *[Field("wrench_" + f.name, f.size, f.unit, "wrench estimator: " + f.doc)
+      for f in WRENCH_PARAMS.fields if f.name in _WRENCH_LATE],
 ])
 """Gains and robot constants of the tick (FMU parameters)."""
 
@@ -304,7 +310,7 @@ def wrench_estimator(cfg: ControllerConfig, robot: RobotDescription) -> WrenchEs
     names = ("c_z", "r_imu", "filter_tau", "sigma_force", "sigma_moment", "q_mass", "q_com",
              "min_support", "detect_mass", "cusum_threshold", "hold_time", "baseline_time",
              "arm_sigma", "impact_chi2", "impact_holdoff", "load_sigma_mass", "load_sigma_com",
-             "com_limit", "sigma_floor")
+             "com_limit", "sigma_floor", "sigma_friction", "friction_velocity")
     return WrenchEstimator(dt=1.0 / cfg.rate_hz,
                            inertia=tuple(float(x) for x in robot.trunk_inertia_diag),
                            m_nominal=cfg.trunk_mass, **{n: getattr(w, n) for n in names})
@@ -401,7 +407,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
                                                                  zero3, S["acc"])
     S_net = dict(S, tau=S["tau"] - tau_leg)  # eq. 20 then reads F = -J^-T (tau - tau_leg)
     ce = _com_and_payload(M, P, S_net, gait, R_WB, R_WH, v_H, cmd[0:3], t, touchdown, contact_forces)
-    wr = _wrench_estimate(M, P, S, S_net["tau"], gait, contact, est, t, contact_forces)
+    wr = _wrench_estimate(M, P, S, S_net["tau"], gait, contact, est, t, contact_forces, dq)
     # controller.com.method selects the CoM and the mass (0 paper: eq. 17-24, 1 wrench; the
     # if_else keeps the paper's values bit for bit).
     use_wrench = P["com_method"] > 0.5
@@ -645,7 +651,7 @@ trot-sideways): with 60 ms the merged gait left V-A's wrench c_x 0.64-1.1 cm off
 0.26-0.44 cm. See :func:`_wrench_estimate`."""
 
 
-def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces) -> dict:
+def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq) -> dict:
     """The wrench estimator's tick inside ``controller_sense`` (issue 9; docs/theory.md recipe).
 
     ``tau_net`` (12,) N m: the measured torques with the legs' own dynamics removed (eq. 20).
@@ -673,8 +679,15 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces) ->
     guard = ca.logic_and(gait.trotting, since < SWITCH_GUARD_S)
     stance_w = contact * (1 - guard)
     r_W = ca.vertcat(*[R_WB @ est.p_BF[i, :].T - P["foot_radius"] * e_z for i in range(N_LEGS)])
+    # Friction patterns (the friction-aware balance): eq. 20 of tanh(dq / v) and of dq (dq: the
+    # selected joint velocities), for the feet in contact, W axes.
+    P_c = contact_forces(S["q"], ca.tanh(dq / P["wrench_friction_velocity"]))
+    P_v = contact_forces(S["q"], dq)
+    phi_c_W = ca.vertcat(*[contact[i] * (R_WB @ P_c[3 * i:3 * i + 3]) for i in range(N_LEGS)])
+    phi_v_W = ca.vertcat(*[contact[i] * (R_WB @ P_v[3 * i:3 * i + 3]) for i in range(N_LEGS)])
     inputs = WRENCH_INPUT.pack_sx(dict(t=t, stance=stance_w, f_W=f_W, r_W=r_W, acc=S["acc"],
-                                       gyro=est.w_B, R_WB=ca.reshape(R_WB.T, 9, 1)))
+                                       gyro=est.w_B, R_WB=ca.reshape(R_WB.T, 9, 1),
+                                       phi_c_W=phi_c_W, phi_v_W=phi_v_W))
     params = WRENCH_PARAMS.pack_sx({f.name: P[_WRENCH_SHARED.get(f.name, "wrench_" + f.name)]
                                     for f in WRENCH_PARAMS.fields})
     mem_next, out = build_wrench_function()(M["wrench"], inputs, params)

@@ -90,6 +90,12 @@ WRENCH_INPUT = Layout("wrench_input", [
     Field("acc", 3, "m/s^2", "IMU specific force a - g, B axes"),
     Field("gyro", 3, "rad/s", "IMU angular velocity, B axes"),
     Field("R_WB", 9, "1", "orientation of B in W, row-major"),
+    # Joint friction in the force balance (friction-aware balance):
+    Field("phi_c_W", 3 * N_LEGS, "N / (N m)", "ground force on each foot of the Coulomb "
+          "pattern: eq. 20 applied to tanh(dq / friction_velocity) (0 for a foot in the air), "
+          "stacked by leg, W axes"),
+    Field("phi_v_W", 3 * N_LEGS, "N / (N m s/rad)", "ground force on each foot of the viscous "
+          "pattern: eq. 20 applied to dq (0 for a foot in the air), stacked by leg, W axes"),
 ])
 """What the estimator reads each tick."""
 
@@ -118,6 +124,10 @@ WRENCH_PARAMS = Layout("wrench_params", [
     Field("com_limit", 1, "m", "bound of |c_x| and |c_y|"),
     Field("sigma_floor", 2, "kg, m", "[mass, CoM] systematic error added in quadrature to the "
           "reported sigmas (not to the filters)"),
+    # Friction-aware balance, gated event statistics:
+    Field("sigma_friction", 2, "N m, N m s/rad", "prior std of the joint friction [Coulomb, "
+          "viscous] estimated with the mass (0: that term is not estimated)"),
+    Field("friction_velocity", 1, "rad/s", "velocity scale of the Coulomb pattern tanh(dq / v)"),
 ])
 """Numbers of the estimator (FMU parameters), packed by :meth:`WrenchEstimator.params_vector`."""
 
@@ -150,6 +160,14 @@ WRENCH_MEMORY = Layout("wrench_memory", [
     Field("n_events", 3, "count", "confirmed events [load, unload, impact]"),
     Field("t_events", 3, "s", "onset of the last event of each kind [load, unload, impact] "
           "(-1 none)"),
+    # Friction-aware balance:
+    Field("k_f", 2, "N m, N m s/rad", "joint friction estimate [Coulomb, viscous]"),
+    Field("P_mf", 5, "", "covariance of [m, k_c, k_v] besides P_m: [m k_c, m k_v, k_c k_c, "
+          "k_c k_v, k_v k_v]"),
+    Field("phi_c", 3, "N / (N m)", "low-passed total Coulomb pattern force, B"),
+    Field("phi_v", 3, "N / (N m s/rad)", "low-passed total viscous pattern force, B"),
+    Field("mphi_c", 3, "N m / (N m)", "low-passed sum r x Coulomb pattern force, B"),
+    Field("mphi_v", 3, "N m / (N m s/rad)", "low-passed sum r x viscous pattern force, B"),
 ])
 """Everything the estimator remembers from one tick to the next."""
 
@@ -166,6 +184,7 @@ WRENCH_OUTPUT = Layout("wrench_output", [
     Field("innov_z", 1, "N", "vertical force innovation (low-passed), W"),
     Field("chi2_h", 1, "1", "chi-square of the horizontal force innovation"),
     Field("innov_c", 3, "N m", "moment innovation y - H c, B"),
+    Field("k_f", 2, "N m, N m s/rad", "joint friction estimate [Coulomb, viscous]"),
 ])
 """Per-tick outputs (logs, ESTIMATE, FMU outputs)."""
 
@@ -173,12 +192,17 @@ WARMUP_TAUS = 5.0
 """Updates and event tests start this many filter time constants after power-on (the filters
 start from a raw sample, whose noise is not yet filtered)."""
 MIN_MASS = 1.0
+"""Lower clamp of the mass estimate, kg (keeps the payload position finite)."""
 VERTICAL_IMPACT_DRIFTS = 3.0
 """A load/unload suspicion that does not persist is reported as a (vertical) impact only when
 the mean vertical innovation over the first half of its hold exceeded this many CUSUM drifts
 (0.5 detect_mass g each); chosen on the tuning cases (trot-in-place [0.05, 0.04] and
 [-0.06, 0.03] m, the payload scenario with 15-60 kg, the pendulum; realistic plant)."""
-"""Lower clamp of the mass estimate, kg (keeps the payload position finite)."""
+MIN_LATE_SAMPLES = 10
+"""A load/unload suspicion is decided once the second half of its hold has this many gated
+samples (ticks) ..."""
+MAX_HOLD_FACTOR = 3.0
+"""... or, at the latest, this many hold times after it was raised."""
 MIN_PAYLOAD = 1.0
 """|m_pyl| below this reports no payload position, kg."""
 
@@ -214,6 +238,9 @@ class WrenchEstimator:
         com_limit: bound of |c_x|, |c_y|, m.
         sigma_floor: [mass kg, CoM m] systematic error (sensor biases, unmodelled leg dynamics)
             added in quadrature to the reported standard deviations only; 0: white noise only.
+        sigma_friction: prior std of the joint friction [Coulomb N m, viscous N m s/rad]
+            estimated with the mass (the friction-aware balance); 0: that term is not estimated.
+        friction_velocity: velocity scale v of the Coulomb pattern tanh(dq / v), rad/s.
     """
 
     dt: float = 0.001
@@ -238,6 +265,8 @@ class WrenchEstimator:
     load_sigma_com: float = 0.1
     com_limit: float = 0.3
     sigma_floor: tuple[float, float] = (0.0, 0.0)
+    sigma_friction: tuple[float, float] = (0.0, 0.0)
+    friction_velocity: float = 0.05
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -245,14 +274,17 @@ class WrenchEstimator:
             vals = v if isinstance(v, tuple) else (v,)
             if not all(np.isfinite(x) for x in vals):
                 raise ValueError(f"WrenchEstimator.{f.name}: not finite: {v!r}")
-        if len(self.inertia) != 3 or len(self.r_imu) != 3 or len(self.sigma_floor) != 2:
-            raise ValueError("WrenchEstimator: inertia and r_imu need 3 values, sigma_floor 2")
-        if min(self.sigma_floor) < 0:
-            raise ValueError(f"WrenchEstimator.sigma_floor: expected >= 0, got "
-                             f"{self.sigma_floor!r}")
+        if (len(self.inertia) != 3 or len(self.r_imu) != 3 or len(self.sigma_floor) != 2
+                or len(self.sigma_friction) != 2):
+            raise ValueError("WrenchEstimator: inertia and r_imu need 3 values, sigma_floor and "
+                             "sigma_friction 2")
+        for name in ("sigma_floor", "sigma_friction"):
+            if min(getattr(self, name)) < 0:
+                raise ValueError(f"WrenchEstimator.{name}: expected >= 0, got "
+                                 f"{getattr(self, name)!r}")
         positive = ("dt", "filter_tau", "m_nominal", "sigma_force", "sigma_moment", "detect_mass",
                     "cusum_threshold", "hold_time", "baseline_time", "arm_sigma", "impact_chi2",
-                    "com_limit")
+                    "com_limit", "friction_velocity")
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ValueError(f"WrenchEstimator.{name}: expected > 0, got "
@@ -289,6 +321,17 @@ class WrenchEstimator:
         return build_wrench_function()
 
 
+def _inv3_sym(A):
+    """Inverse of a symbolic symmetric positive-definite 3 x 3 matrix by its adjugate."""
+    a, b, c = A[0, 0], A[0, 1], A[0, 2]
+    d, e, f = A[1, 1], A[1, 2], A[2, 2]
+    c00, c01, c02 = d * f - e * e, c * e - b * f, b * e - c * d
+    c11, c12, c22 = a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * c00 + b * c01 + c * c02
+    return ca.vertcat(ca.horzcat(c00, c01, c02), ca.horzcat(c01, c11, c12),
+                      ca.horzcat(c02, c12, c22)) / det
+
+
 def _cross(a, b):
     return ca.vertcat(a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
                       a[0] * b[1] - a[1] * b[0])
@@ -319,11 +362,18 @@ def build_wrench_function() -> ca.Function:
 
     # Raw terms of this tick, B axes (the caller zeroes the forces of feet in the air).
     F, Mr = ca.SX.zeros(3), ca.SX.zeros(3)
+    Phc, Phv, MPc, MPv = ca.SX.zeros(3), ca.SX.zeros(3), ca.SX.zeros(3), ca.SX.zeros(3)
     for i in range(N_LEGS):
         f_B = R.T @ U["f_W"][3 * i:3 * i + 3]
         r_B = R.T @ U["r_W"][3 * i:3 * i + 3]
         F += f_B
         Mr += _cross(r_B, f_B)
+        pc_B = R.T @ U["phi_c_W"][3 * i:3 * i + 3]
+        pv_B = R.T @ U["phi_v_W"][3 * i:3 * i + 3]
+        Phc += pc_B
+        Phv += pv_B
+        MPc += _cross(r_B, pc_B)
+        MPv += _cross(r_B, pv_B)
     w = U["gyro"]
     w_f_prev = ca.if_else(first, w, M["w_f"])
     w_f = w_f_prev + alpha * (w - w_f_prev)
@@ -348,6 +398,15 @@ def build_wrench_function() -> ca.Function:
     h_f = hm_prev + _cross(dw, rho)
     yc_prev, y_c = lp("y_c", yc_raw)
     Hc_prev, H_c = lp("H_c", Hc_raw)
+    # Friction-aware balance: the load cells measure the actuators, the ground sees the actuators
+    # minus the joint friction k_c sgn(dq) + k_v dq, so the true ground force is
+    # F - k_c phi_c - k_v phi_v (eq. 20 is linear in the torques): y_f = h_f m + phi_c k_c +
+    # phi_v k_v, and the moment regression takes the corrected forces.
+    phc_prev, phi_c = lp("phi_c", Phc)
+    phv_prev, phi_v = lp("phi_v", Phv)
+    mpc_prev, mphi_c = lp("mphi_c", MPc)
+    mpv_prev, mphi_v = lp("mphi_v", MPv)
+    k_f = M["k_f"]
 
     # Gate: enough vertical support, feet standing.
     m_prev = M["m"]
@@ -357,7 +416,8 @@ def build_wrench_function() -> ca.Function:
 
     # Force innovation (filtered) e = y_f - h_f m, split along h_f (a mass error shows only
     # there: e = (m_true - m) h_f; ~ vertical, W) and across it (an external force: ~ horizontal).
-    e_B = y_f - h_f * m_prev
+    Hm = ca.horzcat(h_f, phc_prev, phv_prev)            # 3 x 3: [m, k_c, k_v] -> force
+    e_B = y_f - Hm @ ca.vertcat(m_prev, k_f)
     h_norm = ca.fmax(ca.norm_2(h_f), 1e-6)
     e_z = ca.dot(h_f, e_B) / h_norm                    # N, > 0: more support than m explains
     e_perp = e_B - h_f * (e_z / h_norm)
@@ -391,6 +451,12 @@ def build_wrench_function() -> ca.Function:
     cusum_on = ca.logic_and(ca.logic_and(gate, armed),
                             ca.logic_and(1 - in_impact, ca.fabs(suspect_prev) < 0.5))
     s_up, s_dn = cusum_step(M["cusum"][0], M["cusum"][1], e_test, drift, dt, cusum_on)
+    # While the gate is shut (a stance switch's guard, no support) the sums hold: a step that
+    # starts before a switch keeps what it accumulated (before: reset every 0.33 s).
+    pause = ca.logic_and(ca.logic_and(1 - gate, armed),
+                         ca.logic_and(1 - in_impact, ca.fabs(suspect_prev) < 0.5))
+    s_up = ca.if_else(pause, M["cusum"][0], s_up)
+    s_dn = ca.if_else(pause, M["cusum"][1], s_dn)
     here = ca.vertcat(m_prev, c_prev)
     snap_up = ca.if_else(s_up <= 0, here, M["snap"][0:3])
     snap_dn = ca.if_else(s_dn <= 0, here, M["snap"][3:6])
@@ -404,11 +470,15 @@ def build_wrench_function() -> ca.Function:
     s_time = ca.if_else(suspecting, M["suspect_time"] + dt, 0)
     late = ca.logic_and(suspecting, s_time >= 0.5 * P["hold_time"])
     early = ca.logic_and(suspecting, 1 - late)
-    early_sum = M["early_sum"] + early * e_test
-    early_n = M["early_n"] + early
-    late_sum = M["late_sum"] + late * e_test
-    late_n = M["late_n"] + late
-    decide = ca.logic_and(suspecting, s_time >= P["hold_time"])
+    # Only samples the gate lets through count (a stance switch's guard carries the switch
+    # transient, +-500 N: it made a 100 kg load look like a decaying transient).
+    early_sum = M["early_sum"] + early * gate * e_test
+    early_n = M["early_n"] + early * gate
+    late_sum = M["late_sum"] + late * gate * e_test
+    late_n = M["late_n"] + late * gate
+    decide = ca.logic_and(suspecting, ca.logic_or(
+        ca.logic_and(s_time >= P["hold_time"], late_n >= MIN_LATE_SAMPLES),
+        s_time >= MAX_HOLD_FACTOR * P["hold_time"]))
     late_mean = suspect_prev * late_sum / ca.fmax(late_n, 1)
     early_mean = suspect_prev * early_sum / ca.fmax(early_n, 1)
     # A step (or a ramped load) holds its level; a transient decays: the second half of the
@@ -444,18 +514,36 @@ def build_wrench_function() -> ca.Function:
     wgt = learn * quality
     inflate_m = confirm * P["load_sigma_mass"] ** 2
     inflate_c = confirm * P["load_sigma_com"] ** 2
-    Pm_pred = P_m_prev + P["q_mass"] ** 2 * dt + inflate_m
+    # [m, k_c, k_v]: random walk on m, constant friction; covariance-form update with the three
+    # force components (a zero prior std keeps that friction term at 0).
+    pf = M["P_mf"]
+    sfc, sfv = P["sigma_friction"][0] ** 2, P["sigma_friction"][1] ** 2
+    P3 = ca.vertcat(ca.horzcat(P_m_prev, pf[0], pf[1]), ca.horzcat(pf[0], pf[2], pf[3]),
+                    ca.horzcat(pf[1], pf[3], pf[4]))
+    P3 = ca.if_else(first, ca.diag(ca.vertcat(P_m_prev, sfc, sfv)), P3)
+    P3 = P3 + ca.diag(ca.vertcat(P["q_mass"] ** 2 * dt + inflate_m, 0, 0))
     R_m = P["sigma_force"] ** 2
-    Pm = 1 / (1 / Pm_pred + wgt * ca.sumsqr(h_f) / R_m)
-    m_new = m0 + wgt * Pm * ca.dot(h_f, y_f - h_f * m0) / R_m
-    m_new = ca.fmax(m_new, MIN_MASS)
+    S3 = wgt * (Hm @ P3 @ Hm.T) + R_m * ca.SX.eye(3)
+    K3 = wgt * (P3 @ Hm.T @ _inv3_sym(S3))
+    th0 = ca.vertcat(m0, k_f)
+    th = th0 + K3 @ (y_f - Hm @ th0)
+    P3 = (ca.SX.eye(3) - K3 @ Hm) @ P3
+    P3 = 0.5 * (P3 + P3.T)
+    Pm = P3[0, 0]
+    m_new = ca.fmax(th[0], MIN_MASS)
+    k_f_new = th[1:3]
+    P_mf = ca.vertcat(P3[0, 1], P3[0, 2], P3[1, 1], P3[1, 2], P3[2, 2])
 
     pc = M["P_c"]
     qc = P["q_com"] ** 2 * dt + inflate_c
     a, b, d = pc[0] + qc, pc[1], pc[2] + qc
     det = a * d - b * b
-    Hc = ca.reshape(Hc_prev, 3, 2)
-    y = yc_prev - inertia * dw
+    # Corrected forces F - k_c phi_c - k_v phi_v in the moment regression (current friction).
+    fr_c, fr_v = k_f[0], k_f[1]
+    Hc = ca.reshape(Hc_prev, 3, 2) - fr_c * ca.horzcat(_cross(ex, phc_prev), _cross(ey, phc_prev)) \
+        - fr_v * ca.horzcat(_cross(ex, phv_prev), _cross(ey, phv_prev))
+    y = (yc_prev - fr_c * (mpc_prev - P["c_z"] * _cross(ez, phc_prev))
+         - fr_v * (mpv_prev - P["c_z"] * _cross(ez, phv_prev)) - inertia * dw)
     R_c = P["sigma_moment"] ** 2
     HtH = Hc.T @ Hc * (wgt / R_c)
     J = ca.vertcat(ca.horzcat(d / det, -b / det), ca.horzcat(-b / det, a / det)) + HtH
@@ -494,11 +582,12 @@ def build_wrench_function() -> ca.Function:
         t_zero=ca.vertcat(tz_up, tz_dn), suspect=suspect, suspect_time=s_time,
         suspect_onset=onset, early_sum=early_sum, early_n=early_n, late_sum=late_sum,
         late_n=late_n, e_base=e_base, impact_left=impact_left,
-        m_old=m_old, c_old=c_old, n_events=n_events, t_events=t_events))
+        m_old=m_old, c_old=c_old, n_events=n_events, t_events=t_events, k_f=k_f_new,
+        P_mf=P_mf, phi_c=phi_c, phi_v=phi_v, mphi_c=mphi_c, mphi_v=mphi_v))
     out = WRENCH_OUTPUT.pack_sx(dict(
         m=m_new, sigma_m=ca.sqrt(Pm + P["sigma_floor"][0] ** 2), c=c_new,
         sigma_c=ca.sqrt(ca.vertcat(Pc_vec[0], Pc_vec[2]) + P["sigma_floor"][1] ** 2),
         m_pyl=m_pyl, p_pyl=p_pyl, event=event, event_time=event_time, state=state,
-        innov_z=e_z, chi2_h=chi2, innov_c=innov_c))
+        innov_z=e_z, chi2_h=chi2, innov_c=innov_c, k_f=k_f_new))
     return ca.Function("wrench_estimator", [mem, inp, par], [mem_next, out],
                        ["mem", "inputs", "params"], ["mem_next", "out"])

@@ -102,6 +102,8 @@ CTRL_RANGES: dict[str, Range] = {
     "wrench_impact_chi2": (1e-6, 1e8), "wrench_impact_holdoff": (0.0, 10.0),
     "wrench_load_sigma_mass": (0.0, 1000.0), "wrench_load_sigma_com": (0.0, 1.0),
     "wrench_com_limit": (1e-6, 1.0), "wrench_sigma_floor": (0.0, 100.0),
+    # Issue 9 follow-up: friction-aware balance of the wrench estimator
+    "wrench_sigma_friction": (0.0, 1000.0), "wrench_friction_velocity": (1e-4, 10.0),
     "torque_offset_time": (0.0, 1000.0), "actuator_lag": (0.0, 0.2),
     # Issue 8, contact-aware stance (controller.gait.contact_*; the config's bounds)
     "contact_aware": (0.0, 1.0), "contact_clearance": (1e-6, 0.2), "contact_timeout": (0.0, 0.3),

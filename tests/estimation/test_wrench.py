@@ -108,7 +108,7 @@ def test_no_update_without_support():
     mem0 = est.initial_memory(300.0, (0.05, 0.0))
     inp = WRENCH_INPUT.pack(dict(t=0.0, stance=np.zeros(4), f_W=np.zeros(12),
                                  r_W=np.tile([0.5, 0.3, -0.7], 4), acc=[0.0, 0.0, 0.0],
-                                 gyro=[0.0, 0.0, 0.0], R_WB=np.eye(3).ravel()))
+                                 gyro=[0.0, 0.0, 0.0], R_WB=np.eye(3).ravel()), default=0.0)
     mem = mem0
     for k in range(100):
         inp[WRENCH_INPUT.index("t")] = k * DT

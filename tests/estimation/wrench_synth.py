@@ -217,7 +217,7 @@ def simulate(duration, mass=320.0, com=(0.15, -0.08, 0.0), *, seed=0, pushes=(),
         out["inputs"][k] = WRENCH_INPUT.pack(dict(
             t=t, stance=stance, f_W=(R_est @ f_B_meas.T).T.ravel(),
             r_W=(R_est @ r_B_meas.T).T.ravel(), acc=acc, gyro=gyro,
-            R_WB=R_est.ravel()))
+            R_WB=R_est.ravel()), default=0.0)
         out["t"][k] = t
         out["mass"][k] = m
         out["com"][k] = c_B[0:2]
