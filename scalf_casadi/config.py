@@ -533,8 +533,10 @@ class WrenchConfig:
                                  ge=0.0, le=1.0)
     com_limit: float = spec(0.3, "bound of abs(c_x) and abs(c_y), m", gt=0.0, le=1.0)
     sigma_floor: tuple[float, float] = spec(
-        (0.0, 0.0), "[mass kg, CoM m] systematic error added in quadrature to the reported "
-        "standard deviations only (not to the filters)", length=2, ge=0.0, le=100.0)
+        (0.5, 0.0015), "[mass kg, CoM m] systematic error added in quadrature to the reported "
+        "standard deviations only (not to the filters); the ideal plant's 0.5 kg / 1.5 mm: its "
+        "unmodelled leg dynamics and contact (V-A ideal c_x 1.3 mm off with a white-noise "
+        "sigma of 0.1 mm; the realistic preset sets its own)", length=2, ge=0.0, le=100.0)
     torque_offset_time: float = spec(
         0.0, "online torque-sensor offset calibration (beyond the paper): time constant of the "
         "per-joint average of (measured torque - own command through actuator_lag), s; the "
@@ -860,14 +862,18 @@ REALISM_PRESETS: dict[str, dict] = {
         },
         # The wrench estimator's noise model and offset calibration for these sensors (chosen on
         # the tuning cases trot-in-place with CoM [0.05, 0.04] and [-0.06, 0.03]; docs/theory.md).
-        # detect_mass 20 kg (was 30): with the vertical-impact rule of estimation/wrench.py a
-        # 20 kg step at the cabin is found with no false event on the tuning cases (payload
-        # scenario 15/20/60 kg, trot-in-place, pendulum, moving-load, trot-forward, turn).
+        # The joint friction (the load cells do not see it) is estimated with the mass
+        # (sigma_friction); with it the vertical innovation's std is ~17 N (was ~110 N), so
+        # detect_mass 5 kg, cusum_threshold 2 N s and hold_time 0.1 s (were 20, 5, 0.15;
+        # chosen on Table 3 seeds 0-1, the V-A, pendulum and 100 kg push seeds, the tuning
+        # draws of scripts/wrench_subset.py and moving-load; docs/wrench-evaluation.md).
         "controller": {"estimator": {"attitude": "filter", "joint_velocity": "difference"},
                        "com": {"method": "wrench"},
-                       "wrench": {"sigma_force": 190.0, "detect_mass": 20.0,
+                       "wrench": {"sigma_force": 190.0, "detect_mass": 5.0,
                                   "sigma_moment": 300.0, "torque_offset_time": 2.0,
-                                  "sigma_floor": [2.0, 0.003]}},
+                                  "sigma_floor": [2.0, 0.003],
+                                  "sigma_friction": [20.0, 10.0], "hold_time": 0.1,
+                                  "cusum_threshold": 2.0}},
     },
 }
 """What ``plant.realism`` fills in: nested tables of defaults, under the keys a scenario sets."""

@@ -75,6 +75,8 @@ GROUPS = {
                                              and e.column == "realistic", s)),
     "push": lambda s: _plan_runs(_seeded(lambda e: e.base == "va-push100-wrench"
                                          and e.column == "realistic", s)),
+    "moving": lambda s: _plan_runs(_seeded(lambda e: e.base == "vd-wrench-vx02"
+                                           and e.column == "realistic", s)),
     "table3": lambda s: _plan_runs(_seeded(lambda e: e.base.startswith("vew-")
                                            and e.column == "realistic", s)),
     "table3-ideal": lambda s: _plan_runs(lambda e: e.base.startswith("vew-")

@@ -694,7 +694,8 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq
     o = WRENCH_OUTPUT.unpack(out)
     W = WRENCH_MEMORY.unpack(mem_next)
     no_change = (W["n_events"][0] + W["n_events"][1]) < 0.5
-    m_r = ca.if_else(no_change, o["m"], M["wrench_m_r"])
+    # m_r: the mass before the first load/unload, refined by the filter since (m_base).
+    m_r = ca.if_else(no_change, o["m"], o["m_base"])
     return dict(mem=mem_next, out=o, r_com=ca.vertcat(o["c"], P["wrench_c_z"]), m_r=m_r,
                 m_pyl=o["m"] - m_r, tau_model=tau_model, tau_offset=tau_offset)
 

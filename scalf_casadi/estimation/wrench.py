@@ -55,7 +55,7 @@ Events, told apart from the force innovation e = y_f - h_f m rotated to W (:mod:
   a ramp holds its level, a transient decays), and the mass and CoM covariances are inflated
   (``load_sigma_mass``, ``load_sigma_com``) so the estimates move to the new values fast; the
   change applies only from then on. A suspicion that does not persist is a vertical impact
-  when the mean over the first half of its hold exceeded ``VERTICAL_IMPACT_DRIFTS`` drifts (a
+  when the mean over the first half of its hold exceeded ``VERTICAL_IMPACT_N`` (a
   shove); a smaller one is dropped without an event (noise or a step below ``detect_mass``:
   reporting those as impacts gave false events under realistic sensing).
 * **impact** (pendulum strike, push): a transient external wrench, seen as a large horizontal
@@ -168,6 +168,13 @@ WRENCH_MEMORY = Layout("wrench_memory", [
     Field("phi_v", 3, "N / (N m s/rad)", "low-passed total viscous pattern force, B"),
     Field("mphi_c", 3, "N m / (N m)", "low-passed sum r x Coulomb pattern force, B"),
     Field("mphi_v", 3, "N m / (N m s/rad)", "low-passed sum r x viscous pattern force, B"),
+    Field("m_base", 1, "kg", "mass before the first load/unload (a constant state of the "
+          "filter from then on, refined with the friction)"),
+    Field("P_b", 4, "", "covariance of m_base with [m, k_c, k_v] and its variance"),
+    Field("var_e", 1, "N^2", "running variance of the horizontal force innovation per "
+          "component (the impact test's scale, at least the noise model's)"),
+    Field("base_age", 3, "s", "time each stance pattern's baseline has learnt [four feet, "
+          "pair A, pair B]"),
 ])
 """Everything the estimator remembers from one tick to the next."""
 
@@ -185,6 +192,7 @@ WRENCH_OUTPUT = Layout("wrench_output", [
     Field("chi2_h", 1, "1", "chi-square of the horizontal force innovation"),
     Field("innov_c", 3, "N m", "moment innovation y - H c, B"),
     Field("k_f", 2, "N m, N m s/rad", "joint friction estimate [Coulomb, viscous]"),
+    Field("m_base", 1, "kg", "mass before the first load/unload (m until then), refined"),
 ])
 """Per-tick outputs (logs, ESTIMATE, FMU outputs)."""
 
@@ -193,11 +201,20 @@ WARMUP_TAUS = 5.0
 start from a raw sample, whose noise is not yet filtered)."""
 MIN_MASS = 1.0
 """Lower clamp of the mass estimate, kg (keeps the payload position finite)."""
-VERTICAL_IMPACT_DRIFTS = 3.0
+VERTICAL_IMPACT_N = 0.5 * 3.0 * 20.0 * GRAVITY
 """A load/unload suspicion that does not persist is reported as a (vertical) impact only when
-the mean vertical innovation over the first half of its hold exceeded this many CUSUM drifts
-(0.5 detect_mass g each); chosen on the tuning cases (trot-in-place [0.05, 0.04] and
-[-0.06, 0.03] m, the payload scenario with 15-60 kg, the pendulum; realistic plant)."""
+the mean vertical innovation over the first half of its hold exceeded this, N (294 N: three
+CUSUM drifts at detect_mass 20 kg, the rule chosen on the tuning cases trot-in-place
+[0.05, 0.04] and [-0.06, 0.03] m, the payload scenario with 15-60 kg, the pendulum; realistic
+plant; an absolute force since detect_mass may now be lower: a small shove is no event)."""
+BASELINE_READY = 0.5
+"""The load/unload test runs on a stance pattern once its baseline has learnt this many
+``baseline_time`` (0.5 s of gated samples at 1 s: ~1.4 s of trot for each pair)."""
+VAR_TIME_S = 1.0
+"""Time constant of the running variance of the horizontal innovation, s."""
+VAR_CLIP = 25.0
+"""A sample enters that variance clipped at this many times the current scale (a push that has
+not raised the alarm yet does not inflate it)."""
 MIN_LATE_SAMPLES = 10
 """A load/unload suspicion is decided once the second half of its hold has this many gated
 samples (ticks) ..."""
@@ -423,7 +440,11 @@ def build_wrench_function() -> ca.Function:
     e_perp = e_B - h_f * (e_z / h_norm)
     P_m_prev = M["P_m"]
     var_f = P["sigma_force"] ** 2 * alpha / (2 - alpha)
-    chi2 = chi_square(e_perp, var_f)
+    # The impact test's scale: the noise model's variance or, if larger, the innovation's own
+    # running variance (zero-mean sensor noise above the model, e.g. Table 2's 100-400 N per
+    # foot, is then not read as a push; an impact is a jump above the running level).
+    var_e_prev = ca.if_else(first, var_f, M["var_e"])
+    chi2 = chi_square(e_perp, ca.fmax(var_f, var_e_prev))
 
     # Impact: alarm, hold-off.
     alarm_imp = ca.logic_and(gate, chi2 > P["impact_chi2"])
@@ -448,6 +469,11 @@ def build_wrench_function() -> ca.Function:
     drift = 0.5 * P["detect_mass"] * GRAVITY
     armed = ca.sqrt(P_m_prev) < P["arm_sigma"]
     suspect_prev = M["suspect"]
+    # ... and only once the current pattern's baseline has learnt for BASELINE_READY
+    # baseline times (the first pair stances of the trot otherwise read a sensor offset as a
+    # load: false loads at the trot start).
+    ready = ca.dot(pattern, M["base_age"]) >= BASELINE_READY * P["baseline_time"]
+    armed = ca.logic_and(armed, ready)
     cusum_on = ca.logic_and(ca.logic_and(gate, armed),
                             ca.logic_and(1 - in_impact, ca.fabs(suspect_prev) < 0.5))
     s_up, s_dn = cusum_step(M["cusum"][0], M["cusum"][1], e_test, drift, dt, cusum_on)
@@ -488,7 +514,7 @@ def build_wrench_function() -> ca.Function:
     dropped_by_impact = ca.logic_and(suspecting, in_impact)
     cancel = ca.logic_or(ca.logic_and(decide, 1 - persists), dropped_by_impact)
     vertical_impact = ca.logic_and(ca.logic_and(ca.logic_and(decide, 1 - persists), 1 - in_impact),
-                                   early_mean > VERTICAL_IMPACT_DRIFTS * drift)
+                                   early_mean > VERTICAL_IMPACT_N)
     suspect = ca.if_else(start, ca.if_else(alarm_up, 1, -1),
                          ca.if_else(ca.logic_or(confirm, cancel), 0, suspect_prev))
     onset = ca.if_else(start, ca.if_else(alarm_up, tz_up, tz_dn), M["suspect_onset"])
@@ -511,6 +537,12 @@ def build_wrench_function() -> ca.Function:
     learn = ca.logic_and(ca.logic_and(gate, 1 - in_impact), 1 - keep_suspect)
     learn = ca.logic_and(learn, 1 - start)
     e_base = M["e_base"] + pattern * (learn * dt / P["baseline_time"]) * (e_z - M["e_base"])
+    base_age = M["base_age"] + pattern * learn * dt
+    e2 = ca.fmin(0.5 * ca.sumsqr(e_perp), VAR_CLIP * ca.fmax(var_f, var_e_prev))
+    # It learns whenever the feet carry the trunk (also during an impact hold-off and the warm-up:
+    # a first alarm must not stop it from learning the noise level; the clip bounds a push).
+    learn_var = ca.logic_and(support, quality > 0)
+    var_e = var_e_prev + (learn_var * dt / VAR_TIME_S) * (e2 - var_e_prev)
     wgt = learn * quality
     inflate_m = confirm * P["load_sigma_mass"] ** 2
     inflate_c = confirm * P["load_sigma_com"] ** 2
@@ -521,18 +553,32 @@ def build_wrench_function() -> ca.Function:
     P3 = ca.vertcat(ca.horzcat(P_m_prev, pf[0], pf[1]), ca.horzcat(pf[0], pf[2], pf[3]),
                     ca.horzcat(pf[1], pf[3], pf[4]))
     P3 = ca.if_else(first, ca.diag(ca.vertcat(P_m_prev, sfc, sfv)), P3)
-    P3 = P3 + ca.diag(ca.vertcat(P["q_mass"] ** 2 * dt + inflate_m, 0, 0))
+    # m_base: at the first load/unload the filter keeps a copy of m (state and covariance) as a
+    # constant state; later friction information then corrects it through the correlations
+    # (the payload is m - m_base: both share the friction estimate's error).
+    pb = M["P_b"]
+    first_change = ca.logic_and(confirm, (M["n_events"][0] + M["n_events"][1]) < 0.5)
+    had_change = (M["n_events"][0] + M["n_events"][1]) > 0.5
+    col_b = ca.if_else(first_change, P3[:, 0], pb[0:3])
+    var_b = ca.if_else(first_change, P3[0, 0], pb[3])
+    b0 = ca.if_else(first_change, m0, M["m_base"])
+    P4 = ca.vertcat(ca.horzcat(P3, col_b), ca.horzcat(col_b.T, var_b))
+    P4 = P4 + ca.diag(ca.vertcat(P["q_mass"] ** 2 * dt + inflate_m, 0, 0, 0))
     R_m = P["sigma_force"] ** 2
-    S3 = wgt * (Hm @ P3 @ Hm.T) + R_m * ca.SX.eye(3)
-    K3 = wgt * (P3 @ Hm.T @ _inv3_sym(S3))
-    th0 = ca.vertcat(m0, k_f)
-    th = th0 + K3 @ (y_f - Hm @ th0)
-    P3 = (ca.SX.eye(3) - K3 @ Hm) @ P3
-    P3 = 0.5 * (P3 + P3.T)
-    Pm = P3[0, 0]
+    Hm4 = ca.horzcat(Hm, ca.SX.zeros(3, 1))
+    S3 = wgt * (Hm4 @ P4 @ Hm4.T) + R_m * ca.SX.eye(3)
+    K4 = wgt * (P4 @ Hm4.T @ _inv3_sym(S3))
+    th0 = ca.vertcat(m0, k_f, b0)
+    th = th0 + K4 @ (y_f - Hm4 @ th0)
+    P4 = (ca.SX.eye(4) - K4 @ Hm4) @ P4
+    P4 = 0.5 * (P4 + P4.T)
+    Pm = P4[0, 0]
     m_new = ca.fmax(th[0], MIN_MASS)
     k_f_new = th[1:3]
-    P_mf = ca.vertcat(P3[0, 1], P3[0, 2], P3[1, 1], P3[1, 2], P3[2, 2])
+    P_mf = ca.vertcat(P4[0, 1], P4[0, 2], P4[1, 1], P4[1, 2], P4[2, 2])
+    changed = ca.logic_or(had_change, first_change)
+    m_base = ca.if_else(changed, th[3], m_new)
+    P_b = ca.if_else(changed, ca.vertcat(P4[0:3, 3], P4[3, 3]), ca.SX.zeros(4))
 
     pc = M["P_c"]
     qc = P["q_com"] ** 2 * dt + inflate_c
@@ -583,11 +629,12 @@ def build_wrench_function() -> ca.Function:
         suspect_onset=onset, early_sum=early_sum, early_n=early_n, late_sum=late_sum,
         late_n=late_n, e_base=e_base, impact_left=impact_left,
         m_old=m_old, c_old=c_old, n_events=n_events, t_events=t_events, k_f=k_f_new,
-        P_mf=P_mf, phi_c=phi_c, phi_v=phi_v, mphi_c=mphi_c, mphi_v=mphi_v))
+        P_mf=P_mf, phi_c=phi_c, phi_v=phi_v, mphi_c=mphi_c, mphi_v=mphi_v, m_base=m_base,
+        P_b=P_b, base_age=base_age, var_e=var_e))
     out = WRENCH_OUTPUT.pack_sx(dict(
         m=m_new, sigma_m=ca.sqrt(Pm + P["sigma_floor"][0] ** 2), c=c_new,
         sigma_c=ca.sqrt(ca.vertcat(Pc_vec[0], Pc_vec[2]) + P["sigma_floor"][1] ** 2),
         m_pyl=m_pyl, p_pyl=p_pyl, event=event, event_time=event_time, state=state,
-        innov_z=e_z, chi2_h=chi2, innov_c=innov_c, k_f=k_f_new))
+        innov_z=e_z, chi2_h=chi2, innov_c=innov_c, k_f=k_f_new, m_base=m_base))
     return ca.Function("wrench_estimator", [mem, inp, par], [mem_next, out],
                        ["mem", "inputs", "params"], ["mem_next", "out"])
