@@ -866,14 +866,16 @@ REALISM_PRESETS: dict[str, dict] = {
         # (sigma_friction); with it the vertical innovation's std is ~17 N (was ~110 N), so
         # detect_mass 5 kg, cusum_threshold 2 N s and hold_time 0.1 s (were 20, 5, 0.15;
         # chosen on Table 3 seeds 0-1, the V-A, pendulum and 100 kg push seeds, the tuning
-        # draws of scripts/wrench_subset.py and moving-load; docs/wrench-evaluation.md).
+        # draws of scripts/wrench_subset.py and moving-load; docs/wrench-evaluation.md);
+        # q_mass 1 kg/sqrt(s) (was 0.2: the mass filter kept the first seconds' bias, while the
+        # torque offset and the friction settle, 2-3 kg on the tuning draws' seeds 3-4).
         "controller": {"estimator": {"attitude": "filter", "joint_velocity": "difference"},
                        "com": {"method": "wrench"},
                        "wrench": {"sigma_force": 190.0, "detect_mass": 5.0,
                                   "sigma_moment": 300.0, "torque_offset_time": 2.0,
                                   "sigma_floor": [2.0, 0.003],
                                   "sigma_friction": [20.0, 10.0], "hold_time": 0.1,
-                                  "cusum_threshold": 2.0}},
+                                  "cusum_threshold": 2.0, "q_mass": 1.0}},
     },
 }
 """What ``plant.realism`` fills in: nested tables of defaults, under the keys a scenario sets."""

@@ -171,7 +171,8 @@ def main(argv: list[str] | None = None) -> None:
         if name in GROUPS:
             exps += GROUPS[name](seeds)
         else:
-            sel = [e for e in PLAN if name in (e.id, e.base)]
+            tune = _tune_runs("com", seeds) + _tune_runs("pyl", seeds)
+            sel = [e for e in (*PLAN, *tune) if name in (e.id, e.base)]
             if not sel:
                 sys.exit(f"{name}: neither a group ({', '.join(GROUPS)}) nor a run / case id")
             exps += sel

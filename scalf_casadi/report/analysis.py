@@ -794,7 +794,9 @@ def analyze_ve(g: Group) -> dict:
         checks += ch
         if eq24 is None:
             flat = [p for c in cases for p in c.get("seeds", [c])]
-            i9, ich = _i9_payload_checks(flat, "Table 3, 20 cases", "V-E", "paper's case")
+            # The wrench estimator's event test and friction prior were tuned on these runs
+            # (issue 9 follow-up, docs/wrench-evaluation.md): a tuning set for it.
+            i9, ich = _i9_payload_checks(flat, "Table 3, 20 cases", "V-E", "tuning")
             out[key]["issue9"] = i9
             checks += ich
     out["checks"] = checks

@@ -110,6 +110,11 @@ TUNING_SET = (
     ("payload scenario (CoM [0.09, -0.07] m, cabin) with 15, 20, 60 kg loaded at 3 s and "
      "unloaded at 6.5 s, and the pendulum, realistic, seeds 1-3",
      "wrench: vertical-impact threshold (VERTICAL_IMPACT_DRIFTS), detect_mass, q_mass"),
+    ("Table 3 with the wrench estimator (realistic, seeds 0-2), V-A, its pendulum and the 100 kg "
+     "pushes, moving-load (realistic, seeds 0-4), V-A ideal, and 10 payloads of 0-150 kg drawn "
+     "with seed 4243 (scripts/wrench_subset.py tune150, realistic, seeds 0-4)",
+     "wrench (issue 9 follow-up): friction prior, detect_mass 5 kg, cusum_threshold 2 N s, "
+     "hold_time 0.1 s, q_mass 1 kg/sqrt(s) (realistic preset); the ideal sigma floor"),
 )
 """(case, what was tuned on it): the tuning set."""
 

@@ -8,6 +8,8 @@ calibrated (|error| < 2 sigma in >= 90 % of the samples after convergence).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from wrench_synth import Noise, Runner, simulate, wrench_function
@@ -148,3 +150,41 @@ def test_generated_c_equals_the_symbolic_function(tmp_path, monkeypatch):
     print(f"compiled vs symbolic: worst relative difference {worst:.2e} over {len(seq.t)} ticks")
     assert worst < 1e-9
     assert {e[0] for e in res.events()} == {1, 3}
+
+
+def _with_friction(seq, k_c):
+    """The sequence as load cells that do not see a joint friction k_c (N m) would report it:
+    each stance foot's measured force is the true one plus k_c phi, phi a Coulomb-like pattern
+    (N per N m, W axes) that changes sign within the stance (mean 1, swing 2.5 N/(N m) over a
+    stance), given to the estimator as ``phi_c_W``."""
+    inp = seq.inputs.copy()
+    st = inp[:, WRENCH_INPUT.slice("stance")] > 0
+    f = inp[:, WRENCH_INPUT.slice("f_W")].reshape(-1, 4, 3)
+    p = 1.0 + 2.5 * np.cos(2 * np.pi * 3.0 * seq.t)      # one period per stance (1/3 s)
+    phi = np.zeros_like(f)
+    phi[:, :, 2] = st * p[:, None]
+    phi[:, :, 0] = st * 0.3 * p[:, None]
+    f = f + k_c * phi
+    inp[:, WRENCH_INPUT.slice("f_W")] = f.reshape(-1, 12)
+    inp[:, WRENCH_INPUT.slice("phi_c_W")] = phi.reshape(-1, 12)
+    return dataclasses.replace(seq, inputs=inp)
+
+
+def test_friction_aware_balance_removes_the_friction_bias():
+    """Measured forces that carry an unseen joint friction of 10 N m (about 10-25 N per foot):
+    without the friction term the mass is 1.5 kg off (10 of its sigmas); with it (prior std 20 N m) the mass
+    is within 0.3 % and 2 sigma, the friction within 1 N m, the CoM within 0.5 cm."""
+    seq = _with_friction(simulate(8.0, mass=320.0, com=(0.15, -0.08, 0.0), seed=3), 10.0)
+    plain = Runner(fn=wrench_function()).run(seq)
+    aware = Runner(WrenchEstimator(sigma_friction=(20.0, 0.0)), wrench_function()).run(seq)
+    m_plain, m_aware = plain.get("m")[-1], aware.get("m")[-1]
+    k = aware.get("k_f")[-1]
+    c_err = aware.get("c")[-1] - seq.com[-1]
+    print(f"mass: plain {m_plain:.2f}, friction-aware {m_aware:.2f} +- "
+          f"{aware.get('sigma_m')[-1]:.2f} kg (truth 320); k_f {k}; c err {c_err * 100} cm")
+    assert abs(m_plain - 320.0) > 1.0 and abs(m_plain - 320.0) > 5 * plain.get("sigma_m")[-1]
+    assert abs(m_aware - 320.0) < 0.003 * 320.0
+    assert abs(m_aware - 320.0) < 2 * aware.get("sigma_m")[-1]
+    assert abs(k[0] - 10.0) < 1.0 and k[1] == 0.0
+    assert np.all(np.abs(c_err) < 0.005)
+    assert aware.events() == []
