@@ -42,19 +42,16 @@ def test_trot_forward_realistic(seed):
 
 @pytest.mark.parametrize("k_i", ["[0.0, 0.5]", "[0.0, 0.0]"])
 def test_trot_sideways_realistic_tracks_with_the_velocity_integral(k_i):
-    """With the wrench estimator (the default) the CoM estimate holds the true CoM, and eq. 10
-    alone leaves the sideways trot about 20 % slow under realistic sensing (measured vy 0.158
-    for 0.2 m/s over 10 s); the foothold's velocity integral (controller.swing.k_i) brings it
-    within 15 % (measured 0.208). The default integrates y only: an x integral held an offset
-    through V-A's transient that delayed the wrench c_x (realistic V-A in the band at 19.5 s
-    instead of 1.5 s)."""
+    """With the wrench estimator (the default) the sideways trot tracks within 15 % under
+    realistic sensing with the foothold's velocity integral (controller.swing.k_i; measured
+    0.208 for 0.2 m/s) and, since the friction-aware balance (the joint friction had biased the
+    wrench CoM), also without it (measured 0.191 over 8 s; before: 0.158, 20 % slow). The
+    default integrates y only: an x integral held an offset through V-A's transient that
+    delayed the wrench c_x (realistic V-A in the band at 19.5 s instead of 1.5 s)."""
     m = run("trot-sideways", "duration=8", f"controller.swing.k_i={k_i}")
     assert_walks(m)
     vy = m["velocity_mps"]["mean"][1]
-    if k_i.endswith("0.5]"):
-        assert abs(vy - 0.2) <= 0.15 * 0.2
-    else:
-        assert vy < 0.2 * 0.9  # the deficit the integral removes
+    assert abs(vy - 0.2) <= 0.15 * 0.2
 
 
 def test_turn_realistic_prototype():
