@@ -172,8 +172,9 @@ def _with_friction(seq, k_c):
 
 def test_friction_aware_balance_removes_the_friction_bias():
     """Measured forces that carry an unseen joint friction of 10 N m (about 10-25 N per foot):
-    without the friction term the mass is 1.5 kg off (10 of its sigmas); with it (prior std 20 N m) the mass
-    is within 0.3 % and 2 sigma, the friction within 1 N m, the CoM within 0.5 cm."""
+    without the friction term the mass is 1.5 kg off (10 of its sigmas); with it (prior std
+    20 N m) the mass is within 0.3 % and 2 sigma, the friction within 1 N m, the CoM within
+    0.5 cm."""
     seq = _with_friction(simulate(8.0, mass=320.0, com=(0.15, -0.08, 0.0), seed=3), 10.0)
     plain = Runner(fn=wrench_function()).run(seq)
     aware = Runner(WrenchEstimator(sigma_friction=(20.0, 0.0)), wrench_function()).run(seq)
