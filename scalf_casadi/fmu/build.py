@@ -300,7 +300,7 @@ def plant_model_bytes(cfg: ScenarioConfig) -> bytes:
     from scalf_casadi.plant.disturbances import Disturbances, model_bytes
     from scalf_casadi.plant.scalf3 import scene_path
 
-    return model_bytes(scene_path(cfg.plant.scene), Disturbances.from_scenario(cfg))
+    return model_bytes(scene_path(cfg.plant.scene), Disturbances.from_scenario(cfg), cfg.terrain)
 
 
 def numpy_random_dirs() -> tuple[Path, Path]:

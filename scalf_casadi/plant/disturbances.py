@@ -94,12 +94,12 @@ def build_model(scene: Path, dist: Disturbances,
     return spec.compile()
 
 
-def model_bytes(scene: Path, dist: Disturbances) -> bytes:
+def model_bytes(scene: Path, dist: Disturbances, terrain: TerrainConfig | None = None) -> bytes:
     """:func:`build_model`'s model as MJB bytes (``mj_saveModel``): what the plant FMU loads,
-    the model ``scalf run`` compiles, before any plant parameter is applied."""
+    the model ``scalf run`` compiles (with its terrain), before any plant parameter is applied."""
     import numpy as np
 
-    model = build_model(scene, dist)
+    model = build_model(scene, dist, terrain)
     buf = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
     mujoco.mj_saveModel(model, None, buf)
     return buf.tobytes()

@@ -291,3 +291,21 @@ def contact_stats(model: mujoco.MjModel, data: mujoco.MjData, foot_geoms: np.nda
         v = vel[3:6] + np.cross(vel[0:3], c.pos - data.geom_xpos[int(foot_geoms[leg])])
         slip[leg] = max(slip[leg], math.hypot(v @ frame[1], v @ frame[2]))
     return fn, use, slip
+
+
+def height_along_normal(cfg: TerrainConfig):
+    """For a plant FMU's truth (its ``height`` is the trunk centre's z): a function that puts the
+    height along the ground's normal into a TRUTH frame in place, as the Python plant's
+    ``Scalf3Plant.truth`` does, or None on flat ground (z is the height there)."""
+    from scalf_casadi.signals import TRUTH
+
+    ground = TerrainGeometry(cfg)
+    if ground.flat:
+        return None
+    p, h = TRUTH.slice("p_W"), TRUTH.slice("height").start
+
+    def correct(truth: np.ndarray) -> np.ndarray:
+        truth[h] = float(ground.height_above(truth[p]))
+        return truth
+
+    return correct

@@ -96,6 +96,10 @@ class FmuPlant:
         self._always[TRUTH_EXTRA.slice("m_pyl")] = True
         self._tau_measured = TRUTH_EXTRA.slice("tau_measured")
         self._sensor_tau = SENSORS.slice("tau")
+        from scalf_casadi.plant.terrain import height_along_normal
+
+        self._height = height_along_normal(cfg.terrain)
+        """Inclined ground: the FMU's truth height is z; the loop's is along the normal."""
 
     def sensors(self) -> np.ndarray:
         self.fmu.get(self._sens, self._frame)
@@ -113,6 +117,8 @@ class FmuPlant:
 
     def truth_into(self, out: np.ndarray) -> np.ndarray:
         self.fmu.get(self._truth, self._truth_buf)
+        if self._height is not None:
+            self._height(self._truth_buf)
         out[:] = self._truth_buf
         return self._truth_buf
 

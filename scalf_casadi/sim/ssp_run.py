@@ -78,6 +78,9 @@ def run_ssp_libcosim(ssp: Path | str, cfg: ScenarioConfig, duration: float | Non
     row = np.full(ROW.size, np.nan)
     r_loop, r_truth = row[ROW.slice("loop")], row[ROW.slice("truth")]
     r_extra, r_est = row[ROW.slice("extra")], row[ROW.slice("estimate")]
+    from scalf_casadi.plant.terrain import height_along_normal
+
+    height = height_along_normal(cfg.terrain)  # inclined ground: the FMU's truth height is z
     wall0 = time.perf_counter()
     t = 0.0
     for k in range(n_ticks):
@@ -86,6 +89,8 @@ def run_ssp_libcosim(ssp: Path | str, cfg: ScenarioConfig, duration: float | Non
             break
         t = (k + 1) * h
         truth = np.asarray(obs.last_real_values(pi, truth_r))
+        if height is not None:
+            height(truth)
         extra = np.asarray(obs.last_real_values(pi, extra_r))
         r_truth[:] = truth
         if realistic:

@@ -166,4 +166,6 @@ def test_every_other_shipped_scenario_cosimulates_like_scalf_run(name, fmu_opt):
     ref, log = simulate(cfg), cosimulate(cfg, 2, opt_level=fmu_opt)
     assert not log.meta["fell"] and log.n == ref.n
     np.testing.assert_allclose(log["truth_p_W"], ref["truth_p_W"], rtol=0, atol=TICK_TOL)
+    # on inclined ground (slope-*, ramp) the height is along the normal in both
+    np.testing.assert_allclose(log["truth_height"], ref["truth_height"], rtol=0, atol=TICK_TOL)
     np.testing.assert_allclose(log["est_com"], ref["est_com"], rtol=0, atol=COM_TOL_M)

@@ -166,6 +166,7 @@ typedef struct {
     mjData* d;
     mjData* scratch;  /* mj_setConst's workspace (as the Python payload's scratch MjData) */
     int trunk_body, trunk_geom, floor_geom, root_qpos, root_dof, key_home;
+    int terrain_geom[2]; /* plant/terrain.py TERRAIN_GEOMS of a ramp (-1: none) */
     int foot_geom[N_FEET], foot_site[N_FEET];
     int actuator[N_ACTUATORS], joint_dof[N_ACTUATORS];
     int sensor_adr[N_SENSORS];
@@ -247,6 +248,11 @@ static int lookup(ModelInstance* inst, const mjModel* m, int type, const char* k
     return id;
 }
 
+/* the floor or a terrain box (Scalf3Plant.ground_geoms) */
+static int is_ground(const Plant* p, int g) {
+    return g == p->floor_geom || (g >= 0 && (g == p->terrain_geom[0] || g == p->terrain_geom[1]));
+}
+
 /* ---- libmujoco stays resident once loaded ----
  * Each load of libmujoco takes a thread-local key (its bundled libc++'s __thread_specific_ptr)
  * that no unload gives back; a host that loads and frees this FMU ~1,020 times in one process
@@ -304,6 +310,9 @@ static int find_ids(ModelInstance* inst, Plant* p) {
     p->trunk_body = lookup(inst, m, mjOBJ_BODY, "body", TRUNK_BODY);
     p->trunk_geom = lookup(inst, m, mjOBJ_GEOM, "geom", TRUNK_GEOM);
     p->floor_geom = lookup(inst, m, mjOBJ_GEOM, "geom", FLOOR_GEOM);
+    /* optional: the ramp's boxes (plant/terrain.py TERRAIN_GEOMS), ground as the floor is */
+    p->terrain_geom[0] = mj_name2id(m, mjOBJ_GEOM, "terrain_ramp");
+    p->terrain_geom[1] = mj_name2id(m, mjOBJ_GEOM, "terrain_top");
     p->key_home = lookup(inst, m, mjOBJ_KEY, "keyframe", HOME_KEY);
     root = lookup(inst, m, mjOBJ_JOINT, "joint", ROOT_JOINT);
     bad = p->trunk_body < 0 || p->trunk_geom < 0 || p->floor_geom < 0 || p->key_home < 0 ||
@@ -764,8 +773,7 @@ static void write_outputs(ModelInstance* inst, Plant* p) {
             mj_contactForce(m, d, i, wrench);
             t[TRUTH_FZ + leg] += fabs(wrench[0] * d->contact[i].frame[2]);
         }
-        if ((g1 == p->trunk_geom && g2 == p->floor_geom) ||
-            (g2 == p->trunk_geom && g1 == p->floor_geom))
+        if ((g1 == p->trunk_geom && is_ground(p, g2)) || (g2 == p->trunk_geom && is_ground(p, g1)))
             contact = 1;
     }
     t[TRUTH_TRUNK_CONTACT] = contact;
@@ -832,6 +840,8 @@ static int apply_parameters(ModelInstance* inst, Plant* p) {
     m->body_sameframe[p->trunk_body] = 0;
     for (i = 0; i < N_FEET; i++) m->geom_friction[3 * p->foot_geom[i]] = par[PLANT_PARAMS_FRICTION];
     m->geom_friction[3 * p->floor_geom] = par[PLANT_PARAMS_FRICTION];
+    for (i = 0; i < 2; i++)
+        if (p->terrain_geom[i] >= 0) m->geom_friction[3 * p->terrain_geom[i]] = par[PLANT_PARAMS_FRICTION];
     /* joint friction (apply_joint_friction) */
     for (i = 0; i < N_ACTUATORS; i++) {
         int dof = p->joint_dof[i];
