@@ -8,7 +8,7 @@ included) found within 1 cm, or 1 % of the trunk length below 1 m; a payload of 
 identified within 5 %.
 
 Known misses are marked ``xfail`` (strict) with their measured figures: the wrench estimator's
-mass and CoM are biased while trotting on robots whose legs are half their mass (B1, Go2: exact
+CoM is biased while trotting on robots whose legs are half their mass (B1, Go2: exact
 while standing, see docs/robots.md), the open issue the prototype variant shows too.
 """
 
@@ -31,10 +31,9 @@ COM_XFAIL = {  # robot -> measured CoM error (8 s runs, scripts/robots_table.py)
     "b1-z1": "wrench CoM biased 0.74 cm vs 0.65 cm while trotting",
     "go2": "wrench CoM biased 0.57 cm vs 0.38 cm (1 % of 0.376 m) while trotting",
 }
-PAYLOAD_XFAIL = {
-    "b1-z1": "a false 'unload' at the trot start (trot/stand mass step ~3 %) freezes m_r: 12.9 %",
-    "go2": "a false 'unload' at the trot start (trot/stand mass step ~3 %) freezes m_r: 12.7 %",
-}
+PAYLOAD_XFAIL: dict[str, str] = {}
+"""None since the wrench event test arms per stance pair once its baseline is learnt (issue 9
+follow-up): the false 'unload' at the trot start that left B1-Z1 and Go2 13 % low is gone."""
 
 
 def _run(name: str, case: str, duration: float):
