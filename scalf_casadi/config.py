@@ -604,6 +604,20 @@ class WrenchConfig:
                                "SWITCH_GUARD_S; its window drops the legs' touchdown and "
                                "lift-off forces, which biases mass and CoM on heavy-legged "
                                "robots: docs/robots.md)", ge=0.0, le=0.5)
+    heavy_legs: float = spec(0.35, "split switch guard: when the four legs' mass over the "
+                             "robot's is at least this (and controller.leg_dynamics removes "
+                             "their dynamics) the estimator also learns during switch_guard "
+                             "(the event tests stay guarded), 1", ge=0.0, le=1.0)
+    heavy_legs_guard: float = spec(0.0, "split switch guard: the learning's guard after each "
+                                   "stance switch when the legs are heavy (heavy_legs), s",
+                                   ge=0.0, le=0.5)
+    leg_acceleration: bool = spec(False, "add the legs' joint accelerations M(q) ddq to the "
+                                  "legs' dynamics removed before eq. 20 (with "
+                                  "controller.leg_dynamics; ddq: filtered difference of the "
+                                  "joint-velocity estimate)")
+    ddq_cutoff_hz: float = spec(2.0, "low-pass cutoff of that joint-acceleration estimate, Hz "
+                                "(set on the prototype's realistic trot-in-place, seed 0)",
+                                ge=0.1, le=500.0)
     sigma_friction: tuple[float, float] = spec(
         (0.0, 0.0), "friction-aware balance (beyond the paper): prior std of the joint friction "
         "[Coulomb N m, viscous N m s/rad] estimated online with the mass (the torque sensors, "
@@ -983,7 +997,10 @@ VARIANT_PRESETS: dict[str, dict] = {
         "plant": {"scene": "scalf3/scene_prototype.xml", "trunk_mass": 275.0},
         # The single-rigid-body MPC carries what the feet carry: trunk 275 + legs 4 x 15 kg.
         # ... and turns with the legs' inertia too (diag(18.4, 72.1, 76.8) kg m^2 at home).
-        "controller": {"trunk_mass": 335.0, "leg_dynamics": True, "body_inertia": "robot"},
+        # ... and the legs' joint accelerations in the sensing's tau_leg (eq. 20; set on the
+        # realistic trot-in-place, seed 0: wrench c_x 0.92 -> 0.73 cm).
+        "controller": {"trunk_mass": 335.0, "leg_dynamics": True, "body_inertia": "robot",
+                       "wrench": {"leg_acceleration": True}},
     },
 }
 """What ``robot.variant`` fills in (explicit keys win), like :data:`REALISM_PRESETS`."""

@@ -169,6 +169,15 @@ CTRL_PARAMS = Layout("controller_params", [
     # Issue 9 follow-up, wrench estimator: friction-aware balance (estimation/wrench.py):
     *[Field("wrench_" + f.name, f.size, f.unit, "wrench estimator: " + f.doc)
       for f in WRENCH_PARAMS.fields if f.name in _WRENCH_LATE],
+    # Split switch guard, heavy legs (controller.wrench.heavy_legs; estimation/wrench.py
+    # event_guard): the learning's own guard after each stance switch.
+    Field("learn_guard", 1, "s", "wrench estimator: no learning this long after each stance "
+          "switch (switch_guard for light legs, 0 for heavy legs with their dynamics removed; "
+          "the event tests keep switch_guard)"),
+    # Legs' joint accelerations in eq. 20's tau_leg (controller.wrench.leg_acceleration):
+    Field("leg_acceleration", 1, "1", "1: tau_leg of the sensing (eq. 20) includes M(q) ddq "
+          "with ddq the filtered difference of the joint velocities; 0: ddq = 0"),
+    Field("ddq_cutoff", 1, "Hz", "low-pass cutoff of that joint-acceleration estimate"),
 ])
 """Gains and robot constants of the tick (FMU parameters)."""
 
@@ -240,6 +249,10 @@ MEMORY = Layout("controller_memory", [
           "origin)"),
     Field("terrain_p", 3, "m", "trunk position by the integrated velocity estimate, W"),
     Field("terrain_ready", 1, "", "1 once the ground plane was initialised"),
+    # Legs' joint accelerations in eq. 20's tau_leg (controller.wrench.leg_acceleration):
+    Field("dq_sel_prev", N_JOINTS, "rad/s", "the selected joint velocities of the last tick"),
+    Field("ddq_est", N_JOINTS, "rad/s^2", "filtered difference of the selected joint "
+          "velocities"),
 ])
 """Everything the controller remembers from one tick to the next."""
 
@@ -328,7 +341,22 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         switch_guard=cfg.wrench.switch_guard,
         terrain_estimate=float(cfg.terrain.estimate), terrain_tau=cfg.terrain.time_constant,
         follow_pitch=cfg.terrain.follow_pitch, follow_roll=cfg.terrain.follow_roll,
-        contact_speed=cfg.terrain.contact_speed, contact_reach=cfg.terrain.contact_reach))
+        contact_speed=cfg.terrain.contact_speed, contact_reach=cfg.terrain.contact_reach,
+        learn_guard=learn_guard(cfg, robot),
+        leg_acceleration=float(cfg.wrench.leg_acceleration),
+        ddq_cutoff=cfg.wrench.ddq_cutoff_hz))
+
+
+def learn_guard(cfg: ControllerConfig, robot: RobotDescription) -> float:
+    """The wrench estimator's learning guard after a stance switch, s (``switch_guard``, or 0
+    when the legs are heavy: the four legs' mass over the robot's at least
+    ``controller.wrench.heavy_legs`` with their dynamics removed, ``leg_dynamics``). The legs'
+    touchdown / lift-off forces (no joint-acceleration term in eq. 20's tau_leg) cancel over a
+    gait cycle only with the guard window's samples in (docs/robots.md)."""
+    fraction = float(np.sum(robot.leg_masses)) / robot.total_mass
+    heavy = cfg.leg_dynamics and fraction >= cfg.wrench.heavy_legs
+    return min(cfg.wrench.heavy_legs_guard, cfg.wrench.switch_guard) if heavy \
+        else cfg.wrench.switch_guard
 
 
 def wrench_estimator(cfg: ControllerConfig, robot: RobotDescription) -> WrenchEstimator:
@@ -458,7 +486,14 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     # dq and w_B: the selected joint velocities and the (bias-corrected) angular velocity.
     tau_leg = P["leg_dynamics"] * leg_dynamics_function(robot)(S["q"], dq, zero12, est.w_B,
                                                                  zero3, S["acc"])
-    S_net = dict(S, tau=S["tau"] - tau_leg)  # eq. 20 then reads F = -J^-T (tau - tau_leg)
+    # Sensing only (the feed-forward keeps ddq = 0): the joint accelerations by a filtered
+    # difference of dq, M(q) ddq added to tau_leg (the swing leg's inertial torque, the stance
+    # leg's touchdown deceleration; docs/robots.md).
+    ddq = difference_velocity(dq, M["dq_sel_prev"], M["ddq_est"], dt, P["ddq_cutoff"],
+                              M["t"] < 0.5 * dt)
+    tau_leg_s = P["leg_dynamics"] * leg_dynamics_function(robot)(
+        S["q"], dq, P["leg_acceleration"] * ddq, est.w_B, zero3, S["acc"])
+    S_net = dict(S, tau=S["tau"] - tau_leg_s)  # eq. 20 then reads F = -J^-T (tau - tau_leg)
     ce = _com_and_payload(M, P, S_net, gait, R_WB, R_WH, v_H, cmd[0:3], t, touchdown, contact_forces)
     wr = _wrench_estimate(M, P, S, S_net["tau"], gait, contact, est, t, contact_forces, dq)
     # controller.com.method selects the CoM and the mass (0 paper: eq. 17-24, 1 wrench; the
@@ -574,7 +609,8 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
         **{k: ce[k] for k in _ESTIMATOR_MEMORY}, wrench=wr["mem"], wrench_m_r=wr["m_r"],
         tau_cmd=M["tau_cmd"], tau_model=wr["tau_model"], tau_offset=wr["tau_offset"],
         contact=contact, gait_shift=gait_shift, v_int=v_int, terrain_n=ter.n,
-        terrain_feet=ter.feet, terrain_p=ter.p, terrain_ready=ter.ready))
+        terrain_feet=ter.feet, terrain_p=ter.p, terrain_ready=ter.ready,
+        dq_sel_prev=dq, ddq_est=ddq))
     aux = AUX.pack_sx(dict(tau_free=tau_free, force_map=force_map, stance=stance_out,
                            fallback=static_forces))
     estimate = ESTIMATE.pack_sx(dict(
@@ -745,7 +781,9 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq
     # gets zero stance weights: no update, no event test (its low-passes keep running).
     since = P["period"] / 2 - gait.t_switch
     guard = ca.logic_and(gait.trotting, since < P["switch_guard"])
-    stance_w = contact * (1 - guard)
+    # Split guard: the event tests keep switch_guard, the learning its own (learn_guard).
+    learn_off = ca.logic_and(gait.trotting, since < P["learn_guard"])
+    stance_w = contact * (1 - learn_off)
     r_W = ca.vertcat(*[R_WB @ est.p_BF[i, :].T - P["foot_radius"] * e_z for i in range(N_LEGS)])
     # Friction patterns (the friction-aware balance): eq. 20 of tanh(dq / v) and of dq (dq: the
     # selected joint velocities), for the feet in contact, W axes.
@@ -755,7 +793,8 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq
     phi_v_W = ca.vertcat(*[contact[i] * (R_WB @ P_v[3 * i:3 * i + 3]) for i in range(N_LEGS)])
     inputs = WRENCH_INPUT.pack_sx(dict(t=t, stance=stance_w, f_W=f_W, r_W=r_W, acc=S["acc"],
                                        gyro=est.w_B, R_WB=ca.reshape(R_WB.T, 9, 1),
-                                       phi_c_W=phi_c_W, phi_v_W=phi_v_W))
+                                       phi_c_W=phi_c_W, phi_v_W=phi_v_W,
+                                       event_guard=guard))
     params = WRENCH_PARAMS.pack_sx({f.name: P[_WRENCH_SHARED.get(f.name, "wrench_" + f.name)]
                                     for f in WRENCH_PARAMS.fields})
     mem_next, out = build_wrench_function()(M["wrench"], inputs, params)

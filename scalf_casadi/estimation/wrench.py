@@ -96,6 +96,9 @@ WRENCH_INPUT = Layout("wrench_input", [
           "stacked by leg, W axes"),
     Field("phi_v_W", 3 * N_LEGS, "N / (N m s/rad)", "ground force on each foot of the viscous "
           "pattern: eq. 20 applied to dq (0 for a foot in the air), stacked by leg, W axes"),
+    # Split switch guard (heavy legs): the event tests' guard, apart from the learning's.
+    Field("event_guard", 1, "1", "1: no event test (impact, load/unload CUSUM) this tick, "
+          "while the filters may still learn (a stance switch's guard); 0: tests on"),
 ])
 """What the estimator reads each tick."""
 
@@ -430,6 +433,9 @@ def build_wrench_function() -> ca.Function:
     quality = ca.fmin(ca.fmax(ca.sum1(U["stance"]) / 2, 0), 1)
     support = (R @ y_f)[2] > P["min_support"] * P["m_nominal"] * GRAVITY
     gate = ca.logic_and(ca.logic_and(support, quality > 0), warm)
+    # The event tests' gate: also shut during a stance switch's event guard (the learning,
+    # below, uses ``gate``: with heavy legs it keeps the touchdown / lift-off samples).
+    gate_t = ca.logic_and(gate, 1 - U["event_guard"][0])
 
     # Force innovation (filtered) e = y_f - h_f m, split along h_f (a mass error shows only
     # there: e = (m_true - m) h_f; ~ vertical, W) and across it (an external force: ~ horizontal).
@@ -447,7 +453,7 @@ def build_wrench_function() -> ca.Function:
     chi2 = chi_square(e_perp, ca.fmax(var_f, var_e_prev))
 
     # Impact: alarm, hold-off.
-    alarm_imp = ca.logic_and(gate, chi2 > P["impact_chi2"])
+    alarm_imp = ca.logic_and(gate_t, chi2 > P["impact_chi2"])
     was_impact = M["impact_left"] > 0
     impact_left = ca.if_else(alarm_imp, P["impact_holdoff"] + dt,
                              ca.fmax(M["impact_left"] - dt, 0))
@@ -474,12 +480,12 @@ def build_wrench_function() -> ca.Function:
     # load: false loads at the trot start).
     ready = ca.dot(pattern, M["base_age"]) >= BASELINE_READY * P["baseline_time"]
     armed = ca.logic_and(armed, ready)
-    cusum_on = ca.logic_and(ca.logic_and(gate, armed),
+    cusum_on = ca.logic_and(ca.logic_and(gate_t, armed),
                             ca.logic_and(1 - in_impact, ca.fabs(suspect_prev) < 0.5))
     s_up, s_dn = cusum_step(M["cusum"][0], M["cusum"][1], e_test, drift, dt, cusum_on)
     # While the gate is shut (a stance switch's guard, no support) the sums hold: a step that
     # starts before a switch keeps what it accumulated (before: reset every 0.33 s).
-    pause = ca.logic_and(ca.logic_and(1 - gate, armed),
+    pause = ca.logic_and(ca.logic_and(1 - gate_t, armed),
                          ca.logic_and(1 - in_impact, ca.fabs(suspect_prev) < 0.5))
     s_up = ca.if_else(pause, M["cusum"][0], s_up)
     s_dn = ca.if_else(pause, M["cusum"][1], s_dn)
@@ -498,10 +504,10 @@ def build_wrench_function() -> ca.Function:
     early = ca.logic_and(suspecting, 1 - late)
     # Only samples the gate lets through count (a stance switch's guard carries the switch
     # transient, +-500 N: it made a 100 kg load look like a decaying transient).
-    early_sum = M["early_sum"] + early * gate * e_test
-    early_n = M["early_n"] + early * gate
-    late_sum = M["late_sum"] + late * gate * e_test
-    late_n = M["late_n"] + late * gate
+    early_sum = M["early_sum"] + early * gate_t * e_test
+    early_n = M["early_n"] + early * gate_t
+    late_sum = M["late_sum"] + late * gate_t * e_test
+    late_n = M["late_n"] + late * gate_t
     decide = ca.logic_and(suspecting, ca.logic_or(
         ca.logic_and(s_time >= P["hold_time"], late_n >= MIN_LATE_SAMPLES),
         s_time >= MAX_HOLD_FACTOR * P["hold_time"]))
@@ -536,12 +542,15 @@ def build_wrench_function() -> ca.Function:
     # Kalman filters (random walk + information update), frozen when not learning.
     learn = ca.logic_and(ca.logic_and(gate, 1 - in_impact), 1 - keep_suspect)
     learn = ca.logic_and(learn, 1 - start)
-    e_base = M["e_base"] + pattern * (learn * dt / P["baseline_time"]) * (e_z - M["e_base"])
-    base_age = M["base_age"] + pattern * learn * dt
+    # The tests' statistics (pattern baselines, innovation variance) learn outside the event
+    # guard only: the switch transients stay out of them.
+    learn_t = ca.logic_and(learn, 1 - U["event_guard"][0])
+    e_base = M["e_base"] + pattern * (learn_t * dt / P["baseline_time"]) * (e_z - M["e_base"])
+    base_age = M["base_age"] + pattern * learn_t * dt
     e2 = ca.fmin(0.5 * ca.sumsqr(e_perp), VAR_CLIP * ca.fmax(var_f, var_e_prev))
     # It learns whenever the feet carry the trunk (also during an impact hold-off and the warm-up:
     # a first alarm must not stop it from learning the noise level; the clip bounds a push).
-    learn_var = ca.logic_and(support, quality > 0)
+    learn_var = ca.logic_and(ca.logic_and(support, quality > 0), 1 - U["event_guard"][0])
     var_e = var_e_prev + (learn_var * dt / VAR_TIME_S) * (e2 - var_e_prev)
     wgt = learn * quality
     inflate_m = confirm * P["load_sigma_mass"] ** 2

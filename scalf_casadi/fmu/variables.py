@@ -195,6 +195,10 @@ CTRL_RANGES: dict[str, Range] = {
     # Terrain (issue 10, controller.terrain.*)
     "terrain_estimate": (0.0, 1.0), "terrain_tau": (1e-3, 5.0), "follow_pitch": (0.0, 1.0),
     "follow_roll": (0.0, 1.0), "contact_speed": (0.0, 1.0), "contact_reach": (1e-6, 0.3),
+    # Split switch guard, heavy legs (controller.wrench.heavy_legs)
+    "learn_guard": (0.0, 0.5),
+    # Legs' joint accelerations in tau_leg (controller.wrench.leg_acceleration, ddq_cutoff_hz)
+    "leg_acceleration": (0.0, 1.0), "ddq_cutoff": (0.1, 500.0),
 }
 """Inclusive ranges of ``CTRL_PARAMS`` (strictly positive values get a small positive min)."""
 

@@ -26,11 +26,9 @@ pytestmark = pytest.mark.slow
 ROBOTS = ("hyq", "b1", "b1-z1", "go2")
 TROT_S, COM_S, PAYLOAD_S, LOAD_AT_S = 5.0, 6.0, 7.0, 2.5
 
-COM_XFAIL = {  # robot -> measured CoM error (8 s runs, scripts/robots_table.py) vs tolerance
-    "b1": "wrench CoM biased 0.80 cm vs 0.65 cm (1 % of 0.647 m) while trotting; exact standing",
-    "b1-z1": "wrench CoM biased 0.74 cm vs 0.65 cm while trotting",
-    "go2": "wrench CoM biased 0.57 cm vs 0.38 cm (1 % of 0.376 m) while trotting",
-}
+COM_XFAIL: dict[str, str] = {}
+"""None since the split switch guard (controller.wrench.heavy_legs): b1, b1-z1 and go2 read
+0.33 / 0.31 / 0.24 cm (8 s runs, scripts/robots_table.py) against 0.65 / 0.65 / 0.38 cm."""
 PAYLOAD_XFAIL: dict[str, str] = {}
 """None since the wrench event test arms per stance pair once its baseline is learnt (issue 9
 follow-up): the false 'unload' at the trot start that left B1-Z1 and Go2 13 % low is gone."""
