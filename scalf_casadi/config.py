@@ -614,7 +614,9 @@ class WrenchConfig:
     leg_acceleration: bool = spec(False, "add the legs' joint accelerations M(q) ddq to the "
                                   "legs' dynamics removed before eq. 20 (with "
                                   "controller.leg_dynamics; ddq: filtered difference of the "
-                                  "joint-velocity estimate)")
+                                  "joint-velocity estimate; off: on the prototype it "
+                                  "lowers the wrench c_x error but raises eq. 20's stance force "
+                                  "bias 4 -> 12 N, docs/robots.md)")
     ddq_cutoff_hz: float = spec(2.0, "low-pass cutoff of that joint-acceleration estimate, Hz "
                                 "(set on the prototype's realistic trot-in-place, seed 0)",
                                 ge=0.1, le=500.0)
@@ -997,10 +999,7 @@ VARIANT_PRESETS: dict[str, dict] = {
         "plant": {"scene": "scalf3/scene_prototype.xml", "trunk_mass": 275.0},
         # The single-rigid-body MPC carries what the feet carry: trunk 275 + legs 4 x 15 kg.
         # ... and turns with the legs' inertia too (diag(18.4, 72.1, 76.8) kg m^2 at home).
-        # ... and the legs' joint accelerations in the sensing's tau_leg (eq. 20; set on the
-        # realistic trot-in-place, seed 0: wrench c_x 0.92 -> 0.73 cm).
-        "controller": {"trunk_mass": 335.0, "leg_dynamics": True, "body_inertia": "robot",
-                       "wrench": {"leg_acceleration": True}},
+        "controller": {"trunk_mass": 335.0, "leg_dynamics": True, "body_inertia": "robot"},
     },
 }
 """What ``robot.variant`` fills in (explicit keys win), like :data:`REALISM_PRESETS`."""
