@@ -604,6 +604,22 @@ class WrenchConfig:
                                "SWITCH_GUARD_S; its window drops the legs' touchdown and "
                                "lift-off forces, which biases mass and CoM on heavy-legged "
                                "robots: docs/robots.md)", ge=0.0, le=0.5)
+    heavy_legs: float = spec(0.35, "split switch guard: when the four legs' mass over the "
+                             "robot's is at least this (and controller.leg_dynamics removes "
+                             "their dynamics) the estimator also learns during switch_guard "
+                             "(the event tests stay guarded), 1", ge=0.0, le=1.0)
+    heavy_legs_guard: float = spec(0.0, "split switch guard: the learning's guard after each "
+                                   "stance switch when the legs are heavy (heavy_legs), s",
+                                   ge=0.0, le=0.5)
+    leg_acceleration: bool = spec(False, "add the legs' joint accelerations M(q) ddq to the "
+                                  "legs' dynamics removed before eq. 20 (with "
+                                  "controller.leg_dynamics; ddq: filtered difference of the "
+                                  "joint-velocity estimate; off: on the prototype it "
+                                  "lowers the wrench c_x error but raises eq. 20's stance force "
+                                  "bias 4 -> 12 N, docs/robots.md)")
+    ddq_cutoff_hz: float = spec(2.0, "low-pass cutoff of that joint-acceleration estimate, Hz "
+                                "(set on the prototype's realistic trot-in-place, seed 0)",
+                                ge=0.1, le=500.0)
     sigma_friction: tuple[float, float] = spec(
         (0.0, 0.0), "friction-aware balance (beyond the paper): prior std of the joint friction "
         "[Coulomb N m, viscous N m s/rad] estimated online with the mass (the torque sensors, "
