@@ -15,6 +15,8 @@ import pinocchio as pin
 import pytest
 from numpy.testing import assert_allclose
 
+from mj_legs import foot_errors, mj_set_legs
+
 from scalf_casadi import config, conventions
 from scalf_casadi.kinematics.leg import leg_kinematics_function
 from scalf_casadi.kinematics.robot import RobotDescription, load_robot
@@ -51,17 +53,6 @@ def samples(robot) -> np.ndarray:
     rng = np.random.default_rng(20240611)
     lo, hi = robot.joint_lower.reshape(-1), robot.joint_upper.reshape(-1)
     return rng.uniform(lo, hi, size=(N_SAMPLES, conventions.N_JOINTS))
-
-
-def _mj_set_legs(m: mujoco.MjModel, d: mujoco.MjData, q12: np.ndarray) -> None:
-    """Trunk at the identity pose, leg joints by name, then kinematics (no dynamics)."""
-    root = m.joint("root")
-    d.qpos[:] = m.qpos0
-    d.qpos[m.jnt_qposadr[root.id]:m.jnt_qposadr[root.id] + 7] = [0, 0, 0, 1, 0, 0, 0]
-    for name, q in zip(conventions.JOINT_NAMES, q12):
-        d.qpos[m.jnt_qposadr[m.joint(name).id]] = q
-    mujoco.mj_kinematics(m, d)
-    mujoco.mj_comPos(m, d)
 
 
 def test_description_read_from_mjcf(robot, variant):
@@ -118,23 +109,14 @@ def test_joint_ranges_agree(robot, mj_model):
 
 def test_foot_positions_and_jacobians_agree_with_mujoco(robot, mj_model, samples):
     m = mj_model
-    d = mujoco.MjData(m)
-    jacp = np.zeros((3, m.nv))
-    worst_p = worst_J = 0.0
-    for q12 in samples:
-        _mj_set_legs(m, d, q12)
-        p_pin = robot.foot_positions_B(q12)
-        J_pin = robot.foot_jacobians_B(q12)
-        for k, foot in enumerate(conventions.FOOT_NAMES):
-            site = m.site(foot).id
-            mujoco.mj_jacSite(m, d, jacp, None, site)
-            cols = [m.jnt_dofadr[m.joint(n).id] for n in conventions.JOINT_NAMES[3 * k:3 * k + 3]]
-            worst_p = max(worst_p, np.abs(d.site_xpos[site] - p_pin[k]).max())
-            worst_J = max(worst_J, np.abs(jacp[:, cols] - J_pin[k]).max())
-            # the foot does not move with the other legs' joints
-            others = [m.jnt_dofadr[m.joint(n).id] for n in conventions.JOINT_NAMES
-                      if not n.startswith(conventions.LEGS[k] + "_")]
-            assert np.abs(jacp[:, others]).max() == 0.0
+
+    def other_legs_still(k, foot, jacp):
+        # the foot does not move with the other legs' joints
+        others = [m.jnt_dofadr[m.joint(n).id] for n in conventions.JOINT_NAMES
+                  if not n.startswith(conventions.LEGS[k] + "_")]
+        assert np.abs(jacp[:, others]).max() == 0.0
+
+    worst_p, worst_J = foot_errors(robot, m, samples, other_legs_still)
     assert worst_p < TOL, worst_p
     assert worst_J < TOL, worst_J
 
@@ -258,7 +240,7 @@ def test_composite_inertia_agrees_with_mujoco(robot, mj_model, samples):
     m = mj_model
     d = mujoco.MjData(m)
     for q12 in [robot.home_joint_angles(HOME_HEIGHT), *samples[:5]]:
-        _mj_set_legs(m, d, q12)
+        mj_set_legs(m, d, q12)
         mass = m.body_mass[1:]
         com = (mass[:, None] * d.xipos[1:]).sum(axis=0) / mass.sum()
         total = np.zeros((3, 3))

@@ -17,6 +17,8 @@ import pinocchio as pin
 import pytest
 from numpy.testing import assert_allclose
 
+from mj_legs import foot_errors, mj_set_legs
+
 from scalf_casadi import config, conventions
 from scalf_casadi.kinematics.leg import leg_kinematics_function
 from scalf_casadi.kinematics.robot import (RobotDescription, load_robot, load_robot_spec,
@@ -54,16 +56,6 @@ def samples(robot) -> np.ndarray:
     rng = np.random.default_rng(20261215)
     lo, hi = robot.joint_lower.reshape(-1), robot.joint_upper.reshape(-1)
     return rng.uniform(lo, hi, size=(N_SAMPLES, conventions.N_JOINTS))
-
-
-def _mj_set_legs(m: mujoco.MjModel, d: mujoco.MjData, q12: np.ndarray) -> None:
-    d.qpos[:] = m.qpos0
-    adr = m.jnt_qposadr[m.joint("root").id]
-    d.qpos[adr:adr + 7] = [0, 0, 0, 1, 0, 0, 0]
-    for joint, q in zip(conventions.JOINT_NAMES, q12):
-        d.qpos[m.jnt_qposadr[m.joint(joint).id]] = q
-    mujoco.mj_kinematics(m, d)
-    mujoco.mj_comPos(m, d)
 
 
 def test_committed_models_are_the_generators_output(name, robot):
@@ -120,20 +112,11 @@ def test_joint_ranges_and_torque_limits_agree(robot, mj_model):
 
 def test_foot_positions_and_jacobians_agree_with_mujoco(robot, mj_model, samples):
     m = mj_model
-    d = mujoco.MjData(m)
-    jacp = np.zeros((3, m.nv))
-    worst_p = worst_J = 0.0
-    for q12 in samples:
-        _mj_set_legs(m, d, q12)
-        p_pin = robot.foot_positions_B(q12)
-        J_pin = robot.foot_jacobians_B(q12)
-        for k, foot in enumerate(conventions.FOOT_NAMES):
-            site = m.site(foot).id
-            mujoco.mj_jacSite(m, d, jacp, None, site)
-            cols = [m.jnt_dofadr[m.joint(n).id] for n in conventions.JOINT_NAMES[3 * k:3 * k + 3]]
-            worst_p = max(worst_p, np.abs(d.site_xpos[site] - p_pin[k]).max())
-            worst_J = max(worst_J, np.abs(jacp[:, cols] - J_pin[k]).max())
-            assert mj_model.geom_size[m.geom(foot).id][0] == pytest.approx(robot.foot_radius)
+
+    def foot_radius(k, foot, jacp):
+        assert m.geom_size[m.geom(foot).id][0] == pytest.approx(robot.foot_radius)
+
+    worst_p, worst_J = foot_errors(robot, m, samples, foot_radius)
     assert worst_p < TOL, worst_p
     assert worst_J < TOL, worst_J
 
