@@ -320,6 +320,7 @@ def numpy_random_dirs() -> tuple[Path, Path]:
 def _plant_recipe(cfg: ScenarioConfig) -> _Recipe:
     from scalf_casadi.plant import actuators, moving_load, payload, pendulum, sensing
     from scalf_casadi.plant.scalf3 import SENSOR_BLOCKS
+    from scalf_casadi.plant.terrain import TERRAIN_GEOMS
     from scalf_casadi.signals import SENSORS
 
     table = plant_table(plant_parameters(cfg))
@@ -362,6 +363,8 @@ def _plant_recipe(cfg: ScenarioConfig) -> _Recipe:
         f'#define MODEL_FILE "{MODEL_FILE}"  /* compiled from {model_folder.name}/{scene.name} */',
         '#define TRUNK_BODY "trunk"', '#define TRUNK_GEOM "trunk"', '#define FLOOR_GEOM "floor"',
         '#define ROOT_JOINT "root"', '#define HOME_KEY "home"',
+        f"#define N_TERRAIN_GEOMS {len(TERRAIN_GEOMS)}  /* plant/terrain.py TERRAIN_GEOMS */",
+        "#define TERRAIN_GEOM_NAMES {" + ", ".join(q(g) for g in TERRAIN_GEOMS) + "}",
         f"#define N_FEET {len(FOOT_NAMES)}",
         "/* the disturbances' constants (plant/payload.py, moving_load.py, pendulum.py,",
         " * actuators.py) */",

@@ -166,7 +166,7 @@ typedef struct {
     mjData* d;
     mjData* scratch;  /* mj_setConst's workspace (as the Python payload's scratch MjData) */
     int trunk_body, trunk_geom, floor_geom, root_qpos, root_dof, key_home;
-    int terrain_geom[2]; /* plant/terrain.py TERRAIN_GEOMS of a ramp (-1: none) */
+    int terrain_geom[N_TERRAIN_GEOMS]; /* TERRAIN_GEOMS of a ramp (-1: none) */
     int foot_geom[N_FEET], foot_site[N_FEET];
     int actuator[N_ACTUATORS], joint_dof[N_ACTUATORS];
     int sensor_adr[N_SENSORS];
@@ -250,7 +250,11 @@ static int lookup(ModelInstance* inst, const mjModel* m, int type, const char* k
 
 /* the floor or a terrain box (Scalf3Plant.ground_geoms) */
 static int is_ground(const Plant* p, int g) {
-    return g == p->floor_geom || (g >= 0 && (g == p->terrain_geom[0] || g == p->terrain_geom[1]));
+    int i;
+    if (g == p->floor_geom) return 1;
+    for (i = 0; i < N_TERRAIN_GEOMS; i++)
+        if (g >= 0 && g == p->terrain_geom[i]) return 1;
+    return 0;
 }
 
 /* ---- libmujoco stays resident once loaded ----
@@ -311,8 +315,11 @@ static int find_ids(ModelInstance* inst, Plant* p) {
     p->trunk_geom = lookup(inst, m, mjOBJ_GEOM, "geom", TRUNK_GEOM);
     p->floor_geom = lookup(inst, m, mjOBJ_GEOM, "geom", FLOOR_GEOM);
     /* optional: the ramp's boxes (plant/terrain.py TERRAIN_GEOMS), ground as the floor is */
-    p->terrain_geom[0] = mj_name2id(m, mjOBJ_GEOM, "terrain_ramp");
-    p->terrain_geom[1] = mj_name2id(m, mjOBJ_GEOM, "terrain_top");
+    {
+        static const char* const terrain_names[N_TERRAIN_GEOMS] = TERRAIN_GEOM_NAMES;
+        for (i = 0; i < N_TERRAIN_GEOMS; i++)
+            p->terrain_geom[i] = mj_name2id(m, mjOBJ_GEOM, terrain_names[i]);
+    }
     p->key_home = lookup(inst, m, mjOBJ_KEY, "keyframe", HOME_KEY);
     root = lookup(inst, m, mjOBJ_JOINT, "joint", ROOT_JOINT);
     bad = p->trunk_body < 0 || p->trunk_geom < 0 || p->floor_geom < 0 || p->key_home < 0 ||
@@ -840,7 +847,7 @@ static int apply_parameters(ModelInstance* inst, Plant* p) {
     m->body_sameframe[p->trunk_body] = 0;
     for (i = 0; i < N_FEET; i++) m->geom_friction[3 * p->foot_geom[i]] = par[PLANT_PARAMS_FRICTION];
     m->geom_friction[3 * p->floor_geom] = par[PLANT_PARAMS_FRICTION];
-    for (i = 0; i < 2; i++)
+    for (i = 0; i < N_TERRAIN_GEOMS; i++)
         if (p->terrain_geom[i] >= 0) m->geom_friction[3 * p->terrain_geom[i]] = par[PLANT_PARAMS_FRICTION];
     /* joint friction (apply_joint_friction) */
     for (i = 0; i < N_ACTUATORS; i++) {
