@@ -14,8 +14,10 @@ run are printed, and ``--out`` keeps the results (JSON).
 
 Tuning vs held-out (docs/wrench-evaluation.md): the ``tune-*`` groups are draws of the held-out
 generators with seeds of their own (:data:`TUNE_SEED`), disjoint from the held-out draws;
-``heldout-*`` groups (the report's held-out CoMs and the 0-150 kg payloads, seed 20260817) run
-only with ``--heldout`` (run them once, after tuning).
+``heldout-*`` groups (the report's held-out CoMs and the 0-150 kg payloads, seed 20260817; and
+``heldout-150-fresh``, the fresh draw of seed 20260818 that judges the estimator since the seed
+20260817 draw was looked at on 2026-12-15) run only with ``--heldout`` (run them once, after
+tuning).
 """
 
 from __future__ import annotations
@@ -91,6 +93,8 @@ GROUPS = {
     "heldout-150": lambda s: _plan_runs(_seeded(lambda e: e.base.startswith("ho150-pyl")
                                                 and e.method == "wrench"
                                                 and e.column == "realistic", s)),
+    "heldout-150-fresh": lambda s: _plan_runs(_seeded(lambda e: e.base.startswith("ho150f-pyl")
+                                                      and e.column == "realistic", s)),
     "heldout-com-ideal": lambda s: _plan_runs(lambda e: e.base.startswith("ho-com")
                                               and e.method == "wrench" and e.column == "ideal"),
     "heldout-150-ideal": lambda s: _plan_runs(lambda e: e.base.startswith("ho150-pyl")
@@ -166,7 +170,7 @@ def main(argv: list[str] | None = None) -> None:
     seeds = [int(s) for s in a.seeds.split(",")]
     exps: list[Experiment] = []
     for name in a.sets:
-        if name.startswith("heldout") and not a.heldout:
+        if (name.startswith("heldout") or name.startswith("ho150f")) and not a.heldout:
             sys.exit(f"{name}: a held-out group; pass --heldout (only once tuning is done)")
         if name in GROUPS:
             exps += GROUPS[name](seeds)

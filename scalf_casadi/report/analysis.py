@@ -51,6 +51,7 @@ from scalf_casadi.report.experiments import (
     COLUMNS,
     HO_COMS,
     HO_PAYLOADS,
+    HO_PAYLOADS_FRESH,
     HO_PAYLOADS_WIDE,
     VB_COMS,
     VC_FORCE,
@@ -146,6 +147,9 @@ SECTION_SET = {"V-A": "tuning", "V-B": "paper's case", "V-C": "tuning (V-A's CoM
                "V-D": "paper's case", "V-E": "paper's case", "held-out": "held-out"}
 """Which set a section's cases belong to (V-E: one of its cells, the ``payload`` scenario's,
 was a tuning case)."""
+SEEN_SET = "held-out, seen"
+"""Set of a held-out draw whose figures were looked at while an estimator was worked on (it no
+longer counts in the held-out headline; a fresh draw replaces it)."""
 
 
 def _check(section: str, claim: str, paper_text: str, ours: str, ok: bool | None, kind: str,
@@ -701,23 +705,23 @@ def _payload_checks(cases: list[dict], label: str, kind: str, set_: str,
     done = n_run == n and n > 0
     paper_most = sum(1 for r in paper.table3_error_pct() for e in r if e <= paper.TABLE3_MOST_PCT)
     checks = [
-        _check("held-out" if set_ == "held-out" else "V-E",
+        _check("held-out" if set_ in ("held-out", SEEN_SET) else "V-E",
                f"[{label}] every payload identified within 12 %", "max 12.23 % (20 cases)",
                f"{within_bound} of {n} within 12 % (median "
                f"{_fmt(counts['error_pct']['median'], '.1f')} %, worst "
                f"{_fmt(counts['error_pct']['worst'], '.1f')} %){missing}",
                (within_bound == n) if done else None, kind, set_),
-        _check("held-out" if set_ == "held-out" else "V-E",
+        _check("held-out" if set_ in ("held-out", SEEN_SET) else "V-E",
                f"[{label}] most payloads within 8 %", f"'mostly within 8 %' ({paper_most} of 20)",
                f"{within_most} of {n}{missing}", (within_most > n / 2) if done else None, kind,
                set_),
-        _check("held-out" if set_ == "held-out" else "V-E",
+        _check("held-out" if set_ in ("held-out", SEEN_SET) else "V-E",
                f"[{label}] load detected within 1 s of loading", "(no number)",
                f"{sum(_fin(d) for d in delays)} of {n} detected, worst delay "
                f"{_fmt(counts['detection_delay_s']['worst'], '.2f', ' s')}{missing}",
                (all(_fin(d) and d <= paper.DETECTION_DELAY_S for d in delays) if done
                 else None), "d", set_),
-        _check("held-out" if set_ == "held-out" else "V-E",
+        _check("held-out" if set_ in ("held-out", SEEN_SET) else "V-E",
                f"[{label}] the gait never stops (no fall)", "uninterrupted",
                f"{falls} of {n_run} runs fell{missing}", (falls == 0) if done else None, "d",
                set_),
@@ -848,8 +852,12 @@ def analyze_heldout(g: Group) -> dict:
                                        ("impulse", "ho", "impulse", HO_PAYLOADS),
                                        ("wrench", "ho", "wrench", HO_PAYLOADS),
                                        ("impulse150", "ho150", "impulse", HO_PAYLOADS_WIDE),
-                                       ("wrench150", "ho150", "wrench", HO_PAYLOADS_WIDE)):
+                                       ("wrench150", "ho150", "wrench", HO_PAYLOADS_WIDE),
+                                       ("wrench150f", "ho150f", "wrench", HO_PAYLOADS_FRESH)):
         eq24 = key == "eq24"
+        # The second 0-150 kg draw was looked at while the wrench estimator was worked on
+        # (2026-12-15): its wrench figures are reported apart, the fresh draw judges.
+        set_ = SEEN_SET if key == "wrench150" else "held-out"
         cases = []
         for k, case in enumerate(draws, start=1):
             base = f"{prefix}-pyl{k}-{suffix}"
@@ -861,15 +869,16 @@ def analyze_heldout(g: Group) -> dict:
                     cases.append(pc)
         if not cases:
             continue
-        label = "held-out" + ("" if prefix == "ho" else " 0-150 kg") + ", " + {
+        label = "held-out" + {"ho": "", "ho150": " 0-150 kg", "ho150f": " 0-150 kg, fresh draw"}[
+            prefix] + (" (seen in development)" if set_ == SEEN_SET else "") + ", " + {
             "eq24": "com-shift, the paper's eq. 24 (cabin told)", "impulse": "impulse, ours",
             "wrench": "wrench estimator, position not told"}[suffix]
-        counts, ch = _payload_checks(cases, label, "a" if eq24 else "b", "held-out",
+        counts, ch = _payload_checks(cases, label, "a" if eq24 else "b", set_,
                                      suffix == "wrench")
         out["payload"][key] = {"cases": cases, "counts": counts, "label": label}
         checks += ch
         if suffix == "wrench":
-            i9, ich = _i9_payload_checks(cases, label, "held-out", "held-out")
+            i9, ich = _i9_payload_checks(cases, label, "held-out", set_)
             out["payload"][key]["issue9"] = i9
             checks += ich
     out["decision"] = _decision(out)

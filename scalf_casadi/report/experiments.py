@@ -43,7 +43,11 @@ Table 3 cell); ``k_v`` y on the pushes of the robustness campaign. The held-out 
   (:data:`REALISTIC_SEEDS`), the tuned held-out CoMs 12 s (:data:`REALISTIC_DURATION_S`).
 * ``prototype``: :data:`SUBSET` (the paper's family only) on :data:`PROTOTYPE_SEEDS` seeds.
 
-In all about 9660 s simulated, 533 runs (``scalf reproduce`` prints the estimate before running).
+The wrench estimator also runs a fresh draw of 10 payloads of 0-150 kg (:data:`HO_PAYLOADS_FRESH`,
+5 seeds) that judges it since the first 0-150 kg draw was looked at in development (that one now
+runs 2 seeds in ``realistic``).
+
+In all about 9930 s simulated, 563 runs (``scalf reproduce`` prints the estimate before running).
 """
 
 from __future__ import annotations
@@ -389,6 +393,10 @@ HELDOUT_MASS_KG = (20.0, 120.0)
 HELDOUT_WIDE_MASS_KG = (0.0, 150.0)
 """Issue 9's held-out payloads, 0-150 kg (a second draw, seed HELDOUT_SEED + 2; issue 8's
 20-120 kg set stays as it is)."""
+HELDOUT_FRESH_SEED = HELDOUT_SEED + 3
+"""Seed of a third draw of 0-150 kg payloads (:data:`HO_PAYLOADS_FRESH`), added on 2026-12-15
+when the estimator work looked at the second draw's misses: from then on the second draw is
+"seen" (reported apart, no longer held out for the wrench estimator) and this one judges it."""
 HELDOUT_DECK_M = (0.60, 0.25)
 """Payload positions are drawn over the deck, |x| <= 0.60, |y| <= 0.25 m (inside the trunk
 footprint 0.68 x 0.285 m, away from its edges)."""
@@ -458,17 +466,20 @@ def _ho_pyl(k: int, case: dict, eq24: bool) -> Experiment:
         tags=("heldout", *(("eq24",) if eq24 else ())), method="paper" if eq24 else "tuned")
 
 
-def _ho_wrench_pyl(k: int, case: dict, wide: bool) -> Experiment:
+def _ho_wrench_pyl(k: int, case: dict, wide: bool, fresh: bool = False) -> Experiment:
     p, c, m = case["position"], case["com"], case["mass"]
+    prefix = "ho150f" if fresh else "ho150" if wide else "ho"
+    what = "0-150 kg fresh" if fresh else "0-150" if wide else "20-120"
     return Experiment(
-        f"ho{'150' if wide else ''}-pyl{k}-wrench", "held-out",
-        f"held-out payload {k} ({'0-150' if wide else '20-120'} kg set): {m:g} kg at "
+        f"{prefix}-pyl{k}-wrench", "held-out",
+        f"held-out payload {k} ({what} kg set): {m:g} kg at "
         f"[{p[0]:.2f}, {p[1]:.2f}] m (not told), CoM [{c[0]:.3f}, {c[1]:.3f}] m, loaded at "
         f"{WRENCH_LOAD_S:g} s, unloaded at {WRENCH_UNLOAD_S:g} s, wrench", "payload",
         (_com(*c), f"payload.mass={m!r}", f"payload.position=[{p[0]!r}, {p[1]!r}]",
          f"payload.load_time={WRENCH_LOAD_S!r}", f"payload.unload_time={WRENCH_UNLOAD_S!r}",
          *WRENCH), WRENCH_PAYLOAD_DURATION_S,
-        tags=("heldout", "wrench", *(("wide",) if wide else ())), method="wrench")
+        tags=("heldout", "wrench", *(("wide",) if wide else ()), *(("fresh",) if fresh else ())),
+        method="wrench")
 
 
 HO150_IMPULSE_LOAD_S = 8.0
@@ -491,6 +502,8 @@ HO_COMS = heldout_coms()
 HO_PAYLOADS = heldout_payloads()
 HO_PAYLOADS_WIDE = heldout_payloads(HELDOUT_SEED + 2, mass_kg=HELDOUT_WIDE_MASS_KG)
 """Issue 9's 0-150 kg held-out payloads (positions and CoMs drawn as for issue 8's set)."""
+HO_PAYLOADS_FRESH = heldout_payloads(HELDOUT_FRESH_SEED, mass_kg=HELDOUT_WIDE_MASS_KG)
+"""The fresh 0-150 kg draw that judges the wrench estimator from 2026-12-15 on."""
 HO_COM = tuple(_ho_com(k, c, m) for m in ("paper", "tuned", "wrench")
                for k, c in enumerate(HO_COMS, start=1))
 HO_PAYLOAD = (*(_ho_pyl(k, case, eq24) for eq24 in (True, False)
@@ -498,7 +511,9 @@ HO_PAYLOAD = (*(_ho_pyl(k, case, eq24) for eq24 in (True, False)
               *(_ho_wrench_pyl(k, case, False) for k, case in enumerate(HO_PAYLOADS, start=1)),
               *(_ho_wrench_pyl(k, case, True) for k, case in
                 enumerate(HO_PAYLOADS_WIDE, start=1)),
-              *(_ho150_impulse(k, case) for k, case in enumerate(HO_PAYLOADS_WIDE, start=1)))
+              *(_ho150_impulse(k, case) for k, case in enumerate(HO_PAYLOADS_WIDE, start=1)),
+              *(_ho_wrench_pyl(k, case, True, fresh=True) for k, case in
+                enumerate(HO_PAYLOADS_FRESH, start=1)))
 
 # --------------------------------------------------------------------------------------------
 
@@ -527,10 +542,12 @@ REALISTIC_DURATION_S = {f"ho-com{k}-tuned": 12.0 for k in range(1, HELDOUT_N_COM
 """Durations cut in the ``realistic`` column (budget), s: the held-out CoMs of the tuned paper
 estimator run 12 s (error over [10, 12] s; its convergence takes 5-6 s)."""
 REALISTIC_SEEDS = {**{e.base: 3 for e in VE_WRENCH},
-                   **{f"ho150-pyl{k}-impulse": 3 for k in range(1, HELDOUT_N_PAYLOAD + 1)}}
+                   **{f"ho150-pyl{k}-impulse": 3 for k in range(1, HELDOUT_N_PAYLOAD + 1)},
+                   **{f"ho150-pyl{k}-wrench": 2 for k in range(1, HELDOUT_N_PAYLOAD + 1)}}
 """Cases of the ``realistic`` column run on the first 3 seeds only (budget): Table 3 with the
 wrench estimator (20 cells; the held-out payloads run 5) and the impulse identification on the
-0-150 kg held-out set."""
+0-150 kg held-out set; and on the first 2 seeds the wrench estimator on the 0-150 kg draw
+"seen" in development (:data:`HELDOUT_FRESH_SEED`; the fresh draw runs 5)."""
 PROTOTYPE_SEEDS = 2
 """The ``prototype`` column runs the first 2 seeds (budget; it runs the paper's family only)."""
 

@@ -439,7 +439,11 @@ def _heldout(s: dict, figs: dict) -> list[str]:
          "drawn position; `impulse` is not told it (it does not need it). Issue 9 adds 10 payloads "
          "of 0-150 kg (seed + 2, the same deck and CoM bounds): the wrench estimator runs both "
          "sets (loaded at 3 s, unloaded at 6.5 s, 9 s; the position not told), `impulse` the "
-         "0-150 kg set too (loaded at 8 s, 16 s); the wrench held-out CoMs run 10 s.", ""]
+         "0-150 kg set too (loaded at 8 s, 16 s); the wrench held-out CoMs run 10 s. On "
+         "2026-12-15 the wrench estimator was worked on while looking at the 0-150 kg set's "
+         "misses, so its wrench figures are now marked 'seen' (set \"held-out, seen\", out of the "
+         "held-out headline), and a fresh draw of 10 payloads of 0-150 kg (seed + 3, run only "
+         "for this report) judges it.", ""]
     for method, d in s.get("com", {}).items():
         cs = d["convergence_s"]
         worst = (_f(cs["worst"]) + " s" if not cs["n_missing"]

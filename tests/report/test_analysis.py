@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from scalf_casadi.report.analysis import KINDS, analyze, headline, headline_text
+from scalf_casadi.report import analysis as A
 
 
 def _c(kind, ok, set_="tuning"):
@@ -65,5 +66,8 @@ def test_heldout_is_reported_apart(summary):
     ho = summary["columns"]["ideal"]["sections"]["held-out"]
     assert len(ho["com"]["paper"]["cases"]) >= 10
     assert len(ho["payload"]["eq24"]["cases"]) >= 10
-    assert all(c["set"] == "held-out" for c in ho["checks"])
+    assert all(c["set"] in ("held-out", A.SEEN_SET) for c in ho["checks"])
+    # the 0-150 kg draw looked at in development is reported apart from the held-out headline
+    assert all(c["set"] == A.SEEN_SET for c in ho["checks"] if "seen in development" in c["claim"])
+    assert all(c["set"] == "held-out" for c in ho["checks"] if "fresh draw" in c["claim"])
     assert summary["columns"]["ideal"]["headline_heldout"]["a"]["total"] > 0
