@@ -15,6 +15,7 @@ not through ``casadi.external`` (about 100 us per call, see ``shared/TOOLCHAIN.m
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import hashlib
 import json
@@ -22,6 +23,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -132,27 +134,54 @@ def build_library(name: str, functions: list[ca.Function],
         raise CompilerNotFound(f"C compiler {opts.cc!r} not found")
     with tempfile.TemporaryDirectory() as tmp:
         c_file, h_file = generate_c(name, functions, Path(tmp))
-        c_text = c_file.read_text()
-        digest = _digest(c_text, opts)
+        digest = _digest(c_file.read_text(), opts)
         folder = BUILD_DIR / f"{name}-{digest}"
         lib = folder / f"lib{name}.so"
         manifest = folder / "manifest.json"
         if lib.is_file() and manifest.is_file():
             return lib
         folder.mkdir(parents=True, exist_ok=True)
-        shutil.copy(c_file, folder / c_file.name)
-        shutil.copy(h_file, folder / h_file.name)
-    cmd = [opts.cc, *opts.flags(), str(folder / f"{name}.c"), "-o", str(lib) + ".tmp",
-           *solver_link_flags()]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"compiling {name} failed:\n{' '.join(cmd)}\n{proc.stderr[-4000:]}")
-    os.replace(str(lib) + ".tmp", lib)
-    manifest.write_text(json.dumps({
-        "name": name, "hash": digest, "functions": [f.name() for f in functions],
-        "compiler": [opts.cc, *opts.flags()], "link": solver_link_flags(),
-        "casadi": ca.__version__}, indent=2))
+        # Several processes (Dask workers, pytest-xdist) may ask for the same build at once: one
+        # writes and compiles under an exclusive lock, the others wait and then find the finished
+        # library. The compiler writes a file of its own (pid in the name), renamed into place
+        # when complete, so a library being written is never the one another process loads.
+        with _folder_lock(folder):
+            if lib.is_file() and manifest.is_file():
+                return lib
+            shutil.copy(c_file, folder / c_file.name)
+            shutil.copy(h_file, folder / h_file.name)
+            tmp_lib = f"{lib}.{os.getpid()}.tmp"
+            cmd = [opts.cc, *opts.flags(), str(folder / f"{name}.c"), "-o", tmp_lib,
+                   *solver_link_flags()]
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise RuntimeError(f"compiling {name} failed:\n{' '.join(cmd)}\n"
+                                   f"{proc.stderr[-4000:]}")
+            os.replace(tmp_lib, lib)
+            tmp_manifest = folder / f"manifest.{os.getpid()}.tmp"
+            tmp_manifest.write_text(json.dumps({
+                "name": name, "hash": digest, "functions": [f.name() for f in functions],
+                "compiler": [opts.cc, *opts.flags()], "link": solver_link_flags(),
+                "casadi": ca.__version__}, indent=2))
+            os.replace(tmp_manifest, manifest)
     return lib
+
+
+@contextlib.contextmanager
+def _folder_lock(folder: Path) -> Iterator[None]:
+    """An exclusive advisory lock on ``folder/.lock`` (POSIX ``flock``; no lock where ``fcntl``
+    does not exist)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    with open(folder / ".lock", "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 class CompiledFunction:
