@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from scalf_casadi.report import paper
-from scalf_casadi.report.analysis import KINDS, METHODS, analyze, headline_text
+from scalf_casadi.report.analysis import KINDS, METHODS, SEEN_SET, analyze, headline_text
 from scalf_casadi.report.experiments import (
     COLUMN_TITLES,
     COLUMNS,
@@ -149,7 +149,10 @@ def _reading_guide() -> list[str]:
          f"evidence of generalisation). The **held-out set** is drawn with the fixed seed "
          f"{HELDOUT_SEED} (10 CoMs in |c_x| <= 18 cm, |c_y| <= 10 cm; 10 payloads of 20-120 kg "
          "over the deck, and issue 9's 10 of 0-150 kg drawn with the seed + 2) and nothing was "
-         "tuned on it.", ""]
+         "tuned on it. The wrench estimator was worked on while looking at the seed + 2 "
+         "draw's misses (2026-12-15): its wrench figures on that draw are set "
+         f"\"{SEEN_SET}\" (out of the held-out headline), and a fresh draw (seed + 3) judges "
+         "it.", ""]
     L += _table(["tuning case", "what was tuned on it"], [list(t) for t in TUNING_SET]) + [""]
     return L
 
@@ -530,9 +533,12 @@ def _side_by_side(summary: dict) -> list[str]:
                      _mw((pl.get("eq24") or {}).get("counts", {}).get("error_pct"), ".1f"),
                      _mw((pl.get("impulse") or {}).get("counts", {}).get("error_pct"), ".1f"),
                      _mw((pl.get("wrench") or {}).get("counts", {}).get("error_pct"), ".1f")])
-        rows.append(["held-out payloads 0-150 kg, mass error [%]", "-",
+        rows.append(["held-out payloads 0-150 kg (wrench: seen), mass error [%]", "-",
                      _mw((pl.get("impulse150") or {}).get("counts", {}).get("error_pct"), ".1f"),
                      _mw((pl.get("wrench150") or {}).get("counts", {}).get("error_pct"), ".1f")])
+        rows.append(["held-out payloads 0-150 kg, fresh draw, mass error [%]", "-", "-",
+                     _mw((pl.get("wrench150f") or {}).get("counts", {}).get("error_pct"),
+                         ".1f")])
         L += [f"**{COLUMN_TITLES[col]}**", ""]
         L += _table(["experiment", "paper", "tuned", "wrench"], rows) + [""]
     real = summary["columns"].get("realistic") or summary["columns"].get("ideal")
@@ -613,6 +619,34 @@ def _runs_table(summary: dict, exps: tuple[Experiment, ...]) -> list[str]:
 WRITERS = {"V-A": _va, "V-B": _vb, "V-C": _vc, "V-D": _vd, "V-E": _ve, "held-out": _heldout}
 
 
+ISSUE9_PREFIX = "[issue 9, wrench] "
+"""Claims of issue 9's own criteria (kind d) start with this."""
+SET_ORDER = ("tuning", "held-out", SEEN_SET)
+"""Order of the sets in :func:`_issue9` (other sets after them)."""
+
+
+def _issue9(summary: dict) -> list[str]:
+    """Issue 9's figures of the wrench estimator per column, the held-out set apart."""
+    L = ["## Issue 9's figures (the wrench estimator's own criteria, kind d)", "",
+         "Each criterion of issue 9 as the report measures it, per column, grouped by set: "
+         "`tuning` (the cases its gains were chosen on), `held-out` (nothing was tuned on "
+         f"them), `{SEEN_SET}` (held out once, then looked at while the estimator was worked "
+         "on). Issue 9 is judged on the realistic column's held-out rows.", ""]
+    for col in ("realistic", "ideal"):
+        checks = [c for c in (summary["columns"].get(col) or {}).get("checks", [])
+                  if c["claim"].startswith(ISSUE9_PREFIX)]
+        if not checks:
+            continue
+        rank = {k: i for i, k in enumerate(SET_ORDER)}
+        checks = sorted(checks, key=lambda c: rank.get(c["set"], len(SET_ORDER)))
+        met = sum(1 for c in checks if c["ok"])
+        L += [f"**{COLUMN_TITLES[col]}**: {met} of {len(checks)} met", ""]
+        L += _table(["set", "section", "criterion", "ours", "met"],
+                    [[c["set"], c["section"], c["claim"][len(ISSUE9_PREFIX):], c["ours"],
+                      _mark(c["ok"])] for c in checks]) + [""]
+    return L
+
+
 def render_markdown(summary: dict, exps: tuple[Experiment, ...], figs: dict,
                     run_info: dict) -> str:
     """The report text."""
@@ -645,6 +679,7 @@ def render_markdown(summary: dict, exps: tuple[Experiment, ...], figs: dict,
         L += [f"- `{k}` fell" for k in summary["fell"]]
         L += [""]
     L += _side_by_side(summary)
+    L += _issue9(summary)
     for col in COLUMNS:
         if col in summary["columns"]:
             L += [f"## Checks, {COLUMN_TITLES[col]} column", ""]
