@@ -271,6 +271,24 @@ class CompiledFunction:
 
 def load_functions(name: str, functions: list[ca.Function],
                    opts: CompileOptions | None = None) -> dict[str, CompiledFunction]:
-    """Build (or reuse) the library of ``functions`` and return callables by function name."""
-    lib = ctypes.CDLL(str(build_library(name, functions, opts)))
+    """Build (or reuse) the library of ``functions`` and return callables by function name
+    (each call returns new callables with buffers of their own)."""
+    opts = opts or CompileOptions()
+    key = (name, tuple(id(f) for f in functions), opts, str(BUILD_DIR))
+    hit = _LIBRARIES.get(key)
+    if hit is None or not hit[0].is_file():
+        # The same Function objects (a process-level cache of the controller's graphs) give
+        # the same library: skip generating 1 MB of C again only to hash it.
+        hit = (build_library(name, functions, opts), tuple(functions))
+        _LIBRARIES[key] = hit
+        while len(_LIBRARIES) > MAX_CACHED_LIBRARIES:
+            _LIBRARIES.pop(next(iter(_LIBRARIES)))
+    lib = ctypes.CDLL(str(hit[0]))
     return {f.name(): CompiledFunction(lib, f) for f in functions}
+
+
+MAX_CACHED_LIBRARIES = 16
+"""Libraries remembered by :func:`load_functions` in one process."""
+_LIBRARIES: dict[tuple, tuple[Path, tuple[ca.Function, ...]]] = {}
+"""(name, function ids, options, build folder) -> (library, the functions, kept alive so their
+ids are not reused)."""

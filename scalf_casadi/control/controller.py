@@ -17,6 +17,7 @@ only logic outside them is "call ``mpc_step`` if ``due``".
 from __future__ import annotations
 
 import time
+import functools
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -881,6 +882,21 @@ def build_actuate_function() -> ca.Function:
                        ["mem", "aux", "u0", "solved", "params"], ["mem_next", "tau"])
 
 
+@functools.lru_cache(maxsize=4)
+def controller_functions(robot: RobotDescription, height: float, mpc_problem: MpcProblem
+                         ) -> tuple[MpcSolver, tuple[ca.Function, ca.Function, ca.Function]]:
+    """The MPC solver and the three functions of :attr:`Controller.FUNCTION_NAMES`, built once
+    per process for each (robot, height, MPC problem).
+
+    Building the graphs takes ~1 s, and every number that differs between runs of one robot
+    (gains, estimator settings, the payload prior) is in the parameter vectors, not in the
+    graph: a Dask worker or a test session that runs many scenarios builds them once. The
+    functions are immutable; each :class:`Controller` wraps them with buffers of its own.
+    """
+    mpc = MpcSolver.build(mpc_problem)
+    return mpc, (build_sense_function(robot, height), mpc.mpc_step, build_actuate_function())
+
+
 @dataclass(frozen=True)
 class ControllerProblem:
     """Description of the controller: config and robot; no side effects."""
@@ -948,9 +964,9 @@ class Controller:
                  loader: FunctionLoader | None = None) -> None:
         cfg, robot = problem.cfg, problem.robot
         self.problem = problem
-        self.mpc = MpcSolver.build(MpcProblem.from_config(cfg.mpc))
-        self.functions = [build_sense_function(robot, cfg.height), self.mpc.mpc_step,
-                          build_actuate_function()]
+        self.mpc, functions = controller_functions(robot, cfg.height,
+                                                   MpcProblem.from_config(cfg.mpc))
+        self.functions = list(functions)
         self.backend = backend or cfg.backend
         self._sense, self._mpc, self._actuate = self._load(self.backend, loader)
         self._params = controller_params(cfg, robot)
