@@ -46,7 +46,7 @@ from scalf_casadi.estimation.torque_offset import torque_offset_step
 from scalf_casadi.estimation.wrench import (WRENCH_INPUT, WRENCH_MEMORY, WRENCH_OUTPUT,
                                             WRENCH_PARAMS, WrenchEstimator,
                                             build_wrench_function)
-from scalf_casadi.kinematics.leg import contact_forces_from_torques, leg_kinematics_function
+from scalf_casadi.kinematics.leg import contact_point_forces_from_torques, leg_kinematics_function
 from scalf_casadi.kinematics.leg_dynamics import leg_dynamics_function
 from scalf_casadi.kinematics.robot import RobotDescription, load_robot, robot_description
 from scalf_casadi.layout import Field, Layout
@@ -406,7 +406,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     S = SENSORS.unpack(sens_ok)
     dt, period = P["dt"], P["period"]
     leg_kin = leg_kinematics_function(robot)
-    contact_forces = contact_forces_from_torques(robot)
+    contact_point_forces = contact_point_forces_from_torques(robot)
     neutral_B = robot.home_foot_positions_B(height)
 
     t = M["t"] + dt
@@ -494,14 +494,28 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     tau_leg_s = P["leg_dynamics"] * leg_dynamics_function(robot)(
         S["q"], dq, P["leg_acceleration"] * ddq, est.w_B, zero3, S["acc"])
     S_net = dict(S, tau=S["tau"] - tau_leg_s)  # eq. 20 then reads F = -J^-T (tau - tau_leg)
+    # Issue 10, slopes: eq. 20 at the contact point, the foot radius along the estimated ground
+    # normal below each sphere centre (kinematics/leg.py contact_point_forces_from_torques; at
+    # the centre a 15 deg slope's tangential forces read as +1.7 % of vertical support).
+    d_B = ca.repmat(-P["foot_radius"] * (R_WB.T @ ter.n), N_LEGS, 1)
+
+    def contact_forces(q, tau):
+        return contact_point_forces(q, tau, d_B)
+
     ce = _com_and_payload(M, P, S_net, gait, R_WB, R_WH, v_H, cmd[0:3], t, touchdown, contact_forces)
-    wr = _wrench_estimate(M, P, S, S_net["tau"], gait, contact, est, t, contact_forces, dq)
+    wr = _wrench_estimate(M, P, S, S_net["tau"], gait, contact, est, t, contact_forces, dq,
+                          normal_W=ter.n)
     # controller.com.method selects the CoM and the mass (0 paper: eq. 17-24, 1 wrench; the
-    # if_else keeps the paper's values bit for bit).
+    # if_else keeps the paper's values bit for bit). The wrench estimator's values reach the
+    # MPC only with controller.adapt_com (else the nominal CoM [0, 0, c_z]) and
+    # controller.identify_payload (else the nominal mass trunk_mass, no payload); its filters
+    # run whatever (logs, ESTIMATE's wrench_* outputs).
     use_wrench = P["com_method"] > 0.5
-    r_com_B = ca.if_else(use_wrench, wr["r_com"], ce["r_com"])
-    m_r_sel = ca.if_else(use_wrench, wr["m_r"], ce["m_r"])
-    m_pyl_sel = ca.if_else(use_wrench, wr["m_pyl"], ce["m_pyl"])
+    wr_com = ca.if_else(P["adapt_com"] > 0.5, wr["r_com"], ca.vertcat(0, 0, P["wrench_c_z"]))
+    wr_ident = P["identify_payload"] > 0.5
+    r_com_B = ca.if_else(use_wrench, wr_com, ce["r_com"])
+    m_r_sel = ca.if_else(use_wrench, ca.if_else(wr_ident, wr["m_r"], P["trunk_mass"]), ce["m_r"])
+    m_pyl_sel = ca.if_else(use_wrench, ca.if_else(wr_ident, wr["m_pyl"], 0), ce["m_pyl"])
     c_xy_H = (R_HB @ r_com_B)[0:2]
     # The foothold's velocity integral runs with the wrench estimator only: the paper's eq. 17 is
     # itself an integral of the lateral velocity error, and two integrators of one error would
@@ -755,7 +769,8 @@ trot-sideways): with 60 ms the merged gait left V-A's wrench c_x 0.64-1.1 cm off
 0.26-0.44 cm. See :func:`_wrench_estimate`."""
 
 
-def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq) -> dict:
+def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq,
+                     normal_W=None) -> dict:
     """The wrench estimator's tick inside ``controller_sense`` (issue 9; docs/theory.md recipe).
 
     ``tau_net`` (12,) N m: the measured torques with the legs' own dynamics removed (eq. 20).
@@ -772,7 +787,7 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq
     e_z = ca.DM([0, 0, 1])
     # Ground forces of the stance feet in contact (a swing leg's, or a late stance leg's, J^-T tau
     # is its swing force, control/contact.py) and
-    # the contact points (foot centre minus the foot radius along W z), W axes.
+    # the contact points (foot centre minus the foot radius along the ground normal), W axes.
     f_W = ca.vertcat(*[contact[i] * (R_WB @ F_B[3 * i:3 * i + 3]) for i in range(N_LEGS)])
     # Switch guard: with an actuator lag the old pair unloads ~10-15 ms after the scheduled
     # switch, so for a moment the scheduled forces miss (or, with a force-based contact test,
@@ -784,7 +799,9 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq
     # Split guard: the event tests keep switch_guard, the learning its own (learn_guard).
     learn_off = ca.logic_and(gait.trotting, since < P["learn_guard"])
     stance_w = contact * (1 - learn_off)
-    r_W = ca.vertcat(*[R_WB @ est.p_BF[i, :].T - P["foot_radius"] * e_z for i in range(N_LEGS)])
+    # (issue 10: along the estimated ground normal ``normal_W`` (3,) W, if given)
+    n_W = e_z if normal_W is None else normal_W
+    r_W = ca.vertcat(*[R_WB @ est.p_BF[i, :].T - P["foot_radius"] * n_W for i in range(N_LEGS)])
     # Friction patterns (the friction-aware balance): eq. 20 of tanh(dq / v) and of dq (dq: the
     # selected joint velocities), for the feet in contact, W axes.
     P_c = contact_forces(S["q"], ca.tanh(dq / P["wrench_friction_velocity"]))

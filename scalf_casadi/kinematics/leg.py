@@ -32,7 +32,9 @@ sigma_min = 0.238 m) 1.8e-5; with the foot 0.3 m or more below the trunk anywher
 ranges sigma_min >= 0.067 m (knee at its -0.35 rad limit), 2.2e-4. (J is singular only with the
 knee straight, outside the range, or with the foot at the height of the hip axis, outside stance.)
 The force is that on the foot-sphere centre; the ground force acts at the contact point 0.03 m
-lower, which makes the estimate differ by the moment of the tangential force about the centre.
+lower, which makes the estimate differ by the moment of the tangential force about the centre:
+:func:`contact_point_forces_from_torques` takes the contact point's Jacobian instead (the
+controller's eq. 20, since issue 10's slopes, where that moment made F_z 1.7 % too large).
 """
 
 from __future__ import annotations
@@ -161,10 +163,56 @@ def contact_forces_from_torques(robot: RobotDescription,
     tau = ca.SX.sym("tau", conventions.N_JOINTS)
     _, J, _ = _leg_expressions(robot, q)
     n = len(conventions.JOINTS_PER_LEG)
-    forces = []
-    for k in range(conventions.N_LEGS):
-        Jk = J[n * k:n * (k + 1), :]
-        A = ca.mtimes(Jk, Jk.T) + damping ** 2 * ca.SX.eye(3)
-        forces.append(-ca.mtimes(_inv3_spd(A), ca.mtimes(Jk, tau[n * k:n * (k + 1)])))
+    forces = [_dls_force(J[n * k:n * (k + 1), :], tau[n * k:n * (k + 1)], damping)
+              for k in range(conventions.N_LEGS)]
     return ca.Function("contact_forces", [q, tau], [ca.vertcat(*forces)], ["q", "tau"],
                        ["F_foot_B"])
+
+
+def _dls_force(Jk: ca.SX, tau_k: ca.SX, damping: float) -> ca.SX:
+    """``-(J J^T + damping^2 I)^-1 J tau`` of one leg (3x1 SX): eq. 20 for the point of ``Jk``."""
+    A = ca.mtimes(Jk, Jk.T) + damping ** 2 * ca.SX.eye(3)
+    return -ca.mtimes(_inv3_spd(A), ca.mtimes(Jk, tau_k))
+
+
+def contact_point_forces_from_torques(robot: RobotDescription,
+                                      damping: float = DEFAULT_DAMPING) -> ca.Function:
+    """CasADi function ``contact_point_forces``: eq. 20 for a force acting at the contact point.
+
+    The ground pushes the foot sphere at its contact point ``p_c = p_foot + d`` (``d`` = minus
+    the foot radius along the ground's normal), not at its centre; the sphere is fixed to the
+    calf, so the torques read ``tau = -J_c^T F`` with the contact point's Jacobian
+    ``J_c = J - [d]x Jw`` (``Jw`` the calf's angular Jacobian). :func:`contact_forces_from_torques`
+    (``d = 0``) reads the moment ``d x F`` of a tangential force as a force: on a 15 deg slope the
+    stance feet carry ``F sin 15`` along the slope and the 0.03 m radius makes the vertical
+    support 1.7 % too large (issue 10, docs/terrain.md). With ``d = 0`` the two are equal.
+
+    Inputs:
+        q (12): joint angles, ``conventions.JOINT_NAMES`` order, rad.
+        tau (12): actuator torques on the joints, same order, N m.
+        d_B (12): contact point relative to each foot-sphere centre, stacked by leg, B, m.
+
+    Outputs:
+        F_contact_B (12): ground force on each foot (at its contact point), stacked by leg,
+            B axes, N.
+
+    Args:
+        robot: the robot description. damping: damped-least-squares lambda, m (>= 0).
+    """
+    if not damping >= 0.0:
+        raise ValueError(f"damping must be >= 0, got {damping}")
+    q = ca.SX.sym("q", conventions.N_JOINTS)
+    tau = ca.SX.sym("tau", conventions.N_JOINTS)
+    d = ca.SX.sym("d_B", conventions.N_JOINTS)
+    _, J, Jw = _leg_expressions(robot, q)
+    n = len(conventions.JOINTS_PER_LEG)
+    forces = []
+    for k in range(conventions.N_LEGS):
+        rows = slice(n * k, n * (k + 1))
+        dk = d[rows]
+        skew = ca.vertcat(ca.horzcat(0, -dk[2], dk[1]), ca.horzcat(dk[2], 0, -dk[0]),
+                          ca.horzcat(-dk[1], dk[0], 0))
+        Jc = J[rows, :] - ca.mtimes(skew, Jw[rows, :])         # v_c = v_foot + w x d
+        forces.append(_dls_force(Jc, tau[rows], damping))
+    return ca.Function("contact_point_forces", [q, tau, d], [ca.vertcat(*forces)],
+                       ["q", "tau", "d_B"], ["F_contact_B"])
