@@ -627,6 +627,12 @@ class WrenchConfig:
         ge=0.0, le=1000.0)
     friction_velocity: float = spec(0.05, "friction-aware balance: velocity scale of the "
                                     "Coulomb pattern tanh(dq / v), rad/s", gt=0.0, le=10.0)
+    payload_height: float = spec(0.125, "slopes (issue 10): assumed CoM height of an identified "
+                                 "payload above the trunk centre, frame B, m (Scalf-III's cabin "
+                                 "floor, the trunk's top face): the balance's c_z becomes "
+                                 "(m_r c_z + m_pyl payload_height) / m, since on inclined ground "
+                                 "c_z x F is no longer ~0 and only the CoM's projection along "
+                                 "gravity is observable", ge=-1.0, le=1.0)
 
 
 @dataclass(frozen=True)

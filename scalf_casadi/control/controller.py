@@ -178,6 +178,10 @@ CTRL_PARAMS = Layout("controller_params", [
     Field("leg_acceleration", 1, "1", "1: tau_leg of the sensing (eq. 20) includes M(q) ddq "
           "with ddq the filtered difference of the joint velocities; 0: ddq = 0"),
     Field("ddq_cutoff", 1, "Hz", "low-pass cutoff of that joint-acceleration estimate"),
+    # Issue 10, slopes: the identified payload's height in the wrench balance's c_z
+    # (controller.wrench.payload_height).
+    Field("wrench_payload_height", 1, "m", "wrench estimator: assumed CoM height of an "
+          "identified payload above the trunk centre, B (c_z = (m_r c_z + m_pyl h) / m)"),
 ])
 """Gains and robot constants of the tick (FMU parameters)."""
 
@@ -344,7 +348,7 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         contact_speed=cfg.terrain.contact_speed, contact_reach=cfg.terrain.contact_reach,
         learn_guard=learn_guard(cfg, robot),
         leg_acceleration=float(cfg.wrench.leg_acceleration),
-        ddq_cutoff=cfg.wrench.ddq_cutoff_hz))
+        ddq_cutoff=cfg.wrench.ddq_cutoff_hz, wrench_payload_height=cfg.wrench.payload_height))
 
 
 def learn_guard(cfg: ControllerConfig, robot: RobotDescription) -> float:
@@ -812,15 +816,27 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq
                                        gyro=est.w_B, R_WB=ca.reshape(R_WB.T, 9, 1),
                                        phi_c_W=phi_c_W, phi_v_W=phi_v_W,
                                        event_guard=guard))
-    params = WRENCH_PARAMS.pack_sx({f.name: P[_WRENCH_SHARED.get(f.name, "wrench_" + f.name)]
-                                    for f in WRENCH_PARAMS.fields})
+    # Issue 10, slopes: c_z of trunk + identified payload, the payload at payload_height (last
+    # tick's masses). On inclined ground c_z x F is not ~0 and c_z unobservable (one gravity
+    # direction): a c_z error dz biases c_x by dz tan(slope) (0.56 cm for V-E's 60 kg, 0.125 m
+    # high, on 15 deg); on flat ground nothing changes.
+    W0 = WRENCH_MEMORY.unpack(M["wrench"])
+    m_pyl_prev = ca.if_else((W0["n_events"][0] + W0["n_events"][1]) < 0.5, 0,
+                            W0["m"] - W0["m_base"])
+    m_prev = ca.fmax(W0["m"], 1.0)
+    c_z = ((m_prev - m_pyl_prev) * P["wrench_c_z"] + m_pyl_prev * P["wrench_payload_height"]) \
+        / m_prev
+    values = {f.name: P[_WRENCH_SHARED.get(f.name, "wrench_" + f.name)]
+              for f in WRENCH_PARAMS.fields}
+    values["c_z"] = c_z
+    params = WRENCH_PARAMS.pack_sx(values)
     mem_next, out = build_wrench_function()(M["wrench"], inputs, params)
     o = WRENCH_OUTPUT.unpack(out)
     W = WRENCH_MEMORY.unpack(mem_next)
     no_change = (W["n_events"][0] + W["n_events"][1]) < 0.5
     # m_r: the mass before the first load/unload, refined by the filter since (m_base).
     m_r = ca.if_else(no_change, o["m"], o["m_base"])
-    return dict(mem=mem_next, out=o, r_com=ca.vertcat(o["c"], P["wrench_c_z"]), m_r=m_r,
+    return dict(mem=mem_next, out=o, r_com=ca.vertcat(o["c"], c_z), m_r=m_r,
                 m_pyl=o["m"] - m_r, tau_model=tau_model, tau_offset=tau_offset)
 
 

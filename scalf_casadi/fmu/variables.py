@@ -199,6 +199,8 @@ CTRL_RANGES: dict[str, Range] = {
     "learn_guard": (0.0, 0.5),
     # Legs' joint accelerations in tau_leg (controller.wrench.leg_acceleration, ddq_cutoff_hz)
     "leg_acceleration": (0.0, 1.0), "ddq_cutoff": (0.1, 500.0),
+    # Issue 10, slopes: the identified payload's height in the wrench balance's c_z
+    "wrench_payload_height": (-1.0, 1.0),
 }
 """Inclusive ranges of ``CTRL_PARAMS`` (strictly positive values get a small positive min)."""
 

@@ -91,3 +91,19 @@ def test_wrench_pendulum_strike_is_an_impact_not_a_load():
     late = t > 3.0   # strike at ~2 s; back within 1 s (measured: one impact at 1.97 s, no
     # load; errors after 3 s at most [0.15, 0.12] cm)
     assert np.all(err[late] < np.array([0.006, 0.005]))
+
+
+def test_switches_keep_the_nominal_mass_and_com_with_the_wrench_method():
+    """Issue 10: ``controller.identify_payload = false`` keeps the MPC's mass at trunk_mass (no
+    payload) and ``controller.adapt_com = false`` its CoM at [0, 0, c_z] with the wrench method
+    too, while the wrench filters still run (their log channels find the load and the CoM)."""
+    log, m = run("payload", WRENCH, "duration=5", "payload.load_time=2.5",
+                 "controller.identify_payload=false", "controller.adapt_com=false")
+    assert not m["fell"]
+    np.testing.assert_array_equal(log["est_m_r"], 300.0)
+    np.testing.assert_array_equal(log["est_m_pyl"], 0.0)
+    np.testing.assert_array_equal(log["est_com"], 0.0)
+    # the filters: 300 + 60 kg carried at the end, the CoM moved towards [0.09, -0.07] and the
+    # cabin (truth at the end [0.16, -0.03] m)
+    assert log["wrench_m"][-1] == pytest.approx(360.0, abs=6.0)
+    assert log["wrench_com"][-1, 0] > 0.05
