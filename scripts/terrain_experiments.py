@@ -7,7 +7,8 @@ prints the tables of docs/terrain.md (and their JSON to results/terrain/summary.
 2. The three terrain scenarios (roll/pitch about the terrain, slope estimate error, velocity).
 3. ``com-offset`` and ``payload`` on flat ground vs on the 15 deg slope (CoM and mass errors).
 
-Each under ``plant.realism = "ideal"`` and ``"realistic"`` (seed 0).
+Each under ``plant.realism = "ideal"`` and ``"realistic"`` (seed 0), 1 and 3 with both CoM / mass
+estimators (``controller.com.method`` ``paper``: eq. 17-24, ``wrench``); two runs at a time.
 
     PYTHONPATH=$PWD python scripts/terrain_experiments.py [--quick]
 """
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
@@ -54,9 +56,16 @@ def run_with_contacts(name: str, overrides: list[str]):
     return cfg, log, rows[:, 0], rows[:, 1]
 
 
-def payload_case(identify: bool, realism: str) -> dict:
+METHODS = ("paper", "wrench")
+"""``controller.com.method`` of the payload and estimator runs."""
+TRANSIENT_S = 6.0
+"""The payload table's second window: the first TRANSIENT_S after the load (detection and
+identification under way), beside the script's original window (from load + 6 s on)."""
+
+
+def payload_case(identify: bool, realism: str, method: str = "paper") -> dict:
     over = [f"controller.identify_payload={'true' if identify else 'false'}",
-            f"plant.realism={realism}"]
+            f"plant.realism={realism}", f"controller.com.method={method}"]
     cfg, log, use, slip = run_with_contacts("slope-payload", over)
     t = log["t"]
     tm = terrain_metrics(log, cfg)
@@ -68,8 +77,12 @@ def payload_case(identify: bool, realism: str) -> dict:
                                  rpy_to_rot(log["truth_rpy"])))
     pitch_T = np.degrees(rpy_T[:, 1])
     h_err = log["truth_height"] - cfg.controller.height
+    early = (t >= load) & (t < load + TRANSIENT_S)
     return dict(
-        identify=identify, realism=realism, fell=bool(log.meta["fell"]),
+        identify=identify, realism=realism, method=method, fell=bool(log.meta["fell"]),
+        height_error_rms_transient_cm=100 * float(np.sqrt(np.mean(h_err[early] ** 2))),
+        pitch_error_rms_transient_deg=float(np.sqrt(np.mean(pitch_T[early] ** 2))),
+        pitch_error_mean_deg=float(pitch_T[after].mean()),
         m_pyl_estimate_kg=float(log["est_m_pyl"][-1]),
         height_error_mean_cm=100 * float(h_err[after].mean()),
         height_error_rms_cm=100 * float(np.sqrt(np.mean(h_err[after] ** 2))),
@@ -97,13 +110,14 @@ def scenario_case(name: str, realism: str) -> dict:
                 v_error_pct=100 * tm["velocity_mps"]["error_ratio"])
 
 
-def estimator_case(name: str, slope: bool, realism: str) -> dict:
-    over = [f"plant.realism={realism}", *(SLOPE if slope else [])]
+def estimator_case(name: str, slope: bool, realism: str, method: str = "paper") -> dict:
+    over = [f"plant.realism={realism}", f"controller.com.method={method}",
+            *(SLOPE if slope else [])]
     cfg = load_scenario(name, over)
     log = simulate(cfg)
     m = compute_metrics(log, cfg)
-    return dict(name=name, slope=slope, realism=realism, fell=bool(log.meta["fell"]),
-                com_error_cm=m["com"]["error_cm"], payload_error_pct=m["payload"]["error_pct"],
+    return dict(name=name, slope=slope, realism=realism, method=method,
+                fell=bool(log.meta["fell"]), com_error_cm=m["com"]["error_cm"], payload_error_pct=m["payload"]["error_pct"],
                 payload_estimate_kg=m["payload"]["estimate_kg"])
 
 
@@ -117,7 +131,8 @@ def figure(cases: list[dict]) -> None:
     for c in cases:
         if c["realism"] != "ideal":
             continue
-        s, label = c["series"], "identification on" if c["identify"] else "off"
+        s = c["series"]
+        label = f"{c['method']}, identification {'on' if c['identify'] else 'off'}"
         k = 50  # 50 ms moving max / mean for legibility
         t = s["t"][::k]
         axes[0, 0].plot(t, 100 * s["h"][::k], label=label)
@@ -150,21 +165,29 @@ def main() -> None:
     realisms = ("ideal",) if args.quick else ("ideal", "realistic")
     out: dict = {}
     if args.only in (None, "payload"):
-        cases = [payload_case(on, r) for r in realisms for on in (True, False)]
+        with Pool(2) as pool:
+            cases = pool.starmap(payload_case, [(on, r, m) for r in realisms for m in METHODS
+                                                for on in (True, False)])
         figure(cases)
-        print("\n| plant | identification | fell | m_pyl est. [kg] | height err mean / rms [cm] | "
-              "pitch err rms / max [deg] | slip [mm] / max [m/s] | cone use peak / p99 |")
-        print("|---|---|---|---|---|---|---|---|")
+        print("\n| plant | method | identification | fell | m_pyl est. [kg] | height err mean / "
+              "rms [cm] | pitch err rms / mean / max [deg] | first 6 s: height / pitch rms "
+              "[cm, deg] | slip [mm] / max [m/s] | cone use peak / p99 |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
         for c in cases:
-            print(f"| {c['realism']} | {'on' if c['identify'] else 'off'} | {c['fell']} | "
+            print(f"| {c['realism']} | {c['method']} | {'on' if c['identify'] else 'off'} | "
+                  f"{c['fell']} | "
                   f"{c['m_pyl_estimate_kg']:.1f} | {c['height_error_mean_cm']:.2f} / "
                   f"{c['height_error_rms_cm']:.2f} | {c['pitch_error_rms_deg']:.3f} / "
-                  f"{c['pitch_error_max_deg']:.2f} | {c['slip_distance_mm']:.2f} / "
+                  f"{c['pitch_error_mean_deg']:.3f} / "
+                  f"{c['pitch_error_max_deg']:.2f} | {c['height_error_rms_transient_cm']:.2f} / "
+                  f"{c['pitch_error_rms_transient_deg']:.3f} | {c['slip_distance_mm']:.2f} / "
                   f"{c['slip_speed_max_mps']:.3f} | {c['cone_use_peak']:.2f} / "
                   f"{c['cone_use_p99']:.2f} |")
         out["payload"] = [{k: v for k, v in c.items() if k != "series"} for c in cases]
     if args.only in (None, "scenarios"):
-        rows = [scenario_case(n, r) for r in realisms for n in ("slope-up", "slope-side", "ramp")]
+        with Pool(2) as pool:
+            rows = pool.starmap(scenario_case, [(n, r) for r in realisms
+                                                for n in ("slope-up", "slope-side", "ramp")])
         print("\n| plant | scenario | fell | roll / pitch rms about terrain [deg] | slope err rms "
               "(sections) [deg] | slope true / est. [deg] | velocity [m/s] (cmd) | error |")
         print("|---|---|---|---|---|---|---|---|")
@@ -178,14 +201,17 @@ def main() -> None:
                      else f"|v| {np.hypot(*c['v_mean']):.3f} m/s |"))
         out["scenarios"] = rows
     if args.only in (None, "estimators"):
-        rows = [estimator_case(n, s, r) for r in realisms for n in ("com-offset", "payload")
-                for s in (False, True)]
-        print("\n| plant | scenario | ground | fell | CoM error [x, y] [cm] | payload est. [kg] "
-              "| payload error [%] |")
-        print("|---|---|---|---|---|---|---|")
+        with Pool(2) as pool:
+            rows = pool.starmap(estimator_case, [(n, s, r, m) for m in METHODS for r in realisms
+                                                 for n in ("com-offset", "payload")
+                                                 for s in (False, True)])
+        print("\n| method | plant | scenario | ground | fell | CoM error [x, y] [cm] | payload est. "
+              "[kg] | payload error [%] |")
+        print("|---|---|---|---|---|---|---|---|")
         for c in rows:
             pe = c["payload_error_pct"]
-            print(f"| {c['realism']} | `{c['name']}` | {'15 deg slope' if c['slope'] else 'flat'}"
+            print(f"| {c['method']} | {c['realism']} | `{c['name']}` | "
+                  f"{'15 deg slope' if c['slope'] else 'flat'}"
                   f" | {c['fell']} | [{c['com_error_cm'][0]:.2f}, {c['com_error_cm'][1]:.2f}] | "
                   + (f"{c['payload_estimate_kg']:.1f} | {pe:.1f} |" if np.isfinite(pe)
                      else "- | - |"))

@@ -120,3 +120,37 @@ def test_damping_guards_the_singularity():
     assert np.all(np.isfinite(F)) and np.abs(F).max() <= 100.0 * np.sqrt(3) / (2 * 1e-3)
     with pytest.raises(ValueError):
         contact_forces_from_torques(robot, damping=-1.0)
+
+
+def test_contact_point_force_reads_a_tangential_force_at_the_contact_point():
+    """Issue 10: a force F (15 deg off the leg's vertical, a slope's stance) applied at the
+    contact point d = -r n below the sphere centre gives tau = -J^T F - Jw^T (d x F) (Pinocchio's
+    calf angular Jacobian); ``contact_point_forces`` (no damping) returns F within 1e-6 relative, the
+    centre's eq. 20 misreads it by the moment d x F (> 0.5 % of F here), and with d = 0 the two
+    functions agree."""
+    from scalf_casadi.kinematics.leg import contact_point_forces_from_torques
+
+    robot = load_robot()
+    model = robot.model
+    data = model.createData()
+    q = robot.home_joint_angles(HEIGHT)
+    qf = pin.neutral(model)
+    qf[robot.q_index.reshape(-1)] = q
+    pin.computeJointJacobians(model, data, qf)
+    pin.updateFramePlacements(model, data)
+    n = np.array([-np.sin(np.radians(15.0)), 0.0, np.cos(np.radians(15.0))])  # uphill along +x
+    d = -robot.foot_radius * n
+    F = np.array([0.0, 0.0, 1500.0])                       # vertical in W = 15 deg off n
+    tau = np.zeros(conventions.N_JOINTS)
+    for k, foot in enumerate(conventions.FOOT_NAMES):
+        J6 = pin.getFrameJacobian(model, data, model.getFrameId(foot), pin.LOCAL_WORLD_ALIGNED)
+        Jv, Jw = J6[:3, robot.v_index[k]], J6[3:, robot.v_index[k]]
+        tau[3 * k:3 * k + 3] = -Jv.T @ F - Jw.T @ np.cross(d, F)
+    exact = contact_point_forces_from_torques(robot, damping=0.0)   # the DLS bias is ~2e-5
+    at_point = np.array(exact(q, tau, np.tile(d, 4))).reshape(4, 3)
+    centre = np.array(contact_forces_from_torques(robot, damping=0.0)(q, tau)).reshape(4, 3)
+    np.testing.assert_allclose(at_point, np.tile(F, (4, 1)), rtol=0, atol=1e-6 * 1500.0)
+    assert np.abs(centre - F).max(axis=1).min() > 0.005 * 1500.0
+    zero = np.array(contact_point_forces_from_torques(robot)(q, tau, np.zeros(12)))
+    np.testing.assert_allclose(zero, np.array(contact_forces_from_torques(robot)(q, tau)),
+                               rtol=0, atol=1e-9)
