@@ -66,7 +66,7 @@ def test_ramp():
 
 def test_payload_identification_holds_the_height_on_the_slope():
     """80 kg loaded at 3 s on 15 deg (slope-payload): with eq. 23-24 the trunk sags < 1 cm once
-    identified, without it > 2 cm (docs/terrain.md: 0.26 against 2.50 cm)."""
+    identified, without it > 2 cm (docs/terrain.md: 0.08 against 2.50 cm)."""
     sag = {}
     for on in ("true", "false"):
         log, m = run("slope-payload", "duration=10", f"controller.identify_payload={on}")
@@ -75,3 +75,18 @@ def test_payload_identification_holds_the_height_on_the_slope():
         sag[on] = float(np.mean(log["truth_height"][late]) - 0.7)
     assert abs(sag["true"]) < 0.01
     assert sag["false"] < -0.02
+
+
+def test_wrench_estimator_on_the_slope():
+    """Issue 10: the 80 kg of slope-payload with the wrench estimator, 3 s after the load: the
+    mass within 1.5 kg (measured 80.02: eq. 20 at the contact point; at the sphere centre the
+    slope's tangential forces read as +1.7 % support) and the CoM within 0.4 cm of the truth
+    (measured [0.08, 0.03] cm: the payload's height in c_z; without it c_x is off by
+    dz tan 15 deg = 0.6 cm), the trunk's height within 1 cm."""
+    log, m = run("slope-payload", 'controller.com.method="wrench"', "duration=6")
+    assert not m["fell"]
+    assert log["est_m_pyl"][-1] == pytest.approx(80.0, abs=1.5)
+    late = log["t"] > 5.0
+    err = np.median(np.abs(log["est_com"][late] - log["truth_com"][late]), axis=0)
+    assert np.all(err < 0.004), err
+    assert abs(np.mean(log["truth_height"][late]) - 0.7) < 0.01
