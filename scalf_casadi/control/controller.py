@@ -47,7 +47,7 @@ from scalf_casadi.estimation.torque_offset import torque_offset_step
 from scalf_casadi.estimation.wrench import (WRENCH_INPUT, WRENCH_MEMORY, WRENCH_OUTPUT,
                                             WRENCH_PARAMS, WrenchEstimator,
                                             build_wrench_function)
-from scalf_casadi.kinematics.leg import contact_forces_from_torques, leg_kinematics_function
+from scalf_casadi.kinematics.leg import contact_point_forces_from_torques, leg_kinematics_function
 from scalf_casadi.kinematics.leg_dynamics import leg_dynamics_function
 from scalf_casadi.kinematics.robot import RobotDescription, load_robot, robot_description
 from scalf_casadi.layout import Field, Layout
@@ -179,6 +179,10 @@ CTRL_PARAMS = Layout("controller_params", [
     Field("leg_acceleration", 1, "1", "1: tau_leg of the sensing (eq. 20) includes M(q) ddq "
           "with ddq the filtered difference of the joint velocities; 0: ddq = 0"),
     Field("ddq_cutoff", 1, "Hz", "low-pass cutoff of that joint-acceleration estimate"),
+    # Issue 10, slopes: the identified payload's height in the wrench balance's c_z
+    # (controller.wrench.payload_height).
+    Field("wrench_payload_height", 1, "m", "wrench estimator: assumed CoM height of an "
+          "identified payload above the trunk centre, B (c_z = (m_r c_z + m_pyl h) / m)"),
 ])
 """Gains and robot constants of the tick (FMU parameters)."""
 
@@ -345,7 +349,7 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         contact_speed=cfg.terrain.contact_speed, contact_reach=cfg.terrain.contact_reach,
         learn_guard=learn_guard(cfg, robot),
         leg_acceleration=float(cfg.wrench.leg_acceleration),
-        ddq_cutoff=cfg.wrench.ddq_cutoff_hz))
+        ddq_cutoff=cfg.wrench.ddq_cutoff_hz, wrench_payload_height=cfg.wrench.payload_height))
 
 
 def learn_guard(cfg: ControllerConfig, robot: RobotDescription) -> float:
@@ -407,7 +411,7 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     S = SENSORS.unpack(sens_ok)
     dt, period = P["dt"], P["period"]
     leg_kin = leg_kinematics_function(robot)
-    contact_forces = contact_forces_from_torques(robot)
+    contact_point_forces = contact_point_forces_from_torques(robot)
     neutral_B = robot.home_foot_positions_B(height)
 
     t = M["t"] + dt
@@ -495,14 +499,28 @@ def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     tau_leg_s = P["leg_dynamics"] * leg_dynamics_function(robot)(
         S["q"], dq, P["leg_acceleration"] * ddq, est.w_B, zero3, S["acc"])
     S_net = dict(S, tau=S["tau"] - tau_leg_s)  # eq. 20 then reads F = -J^-T (tau - tau_leg)
+    # Issue 10, slopes: eq. 20 at the contact point, the foot radius along the estimated ground
+    # normal below each sphere centre (kinematics/leg.py contact_point_forces_from_torques; at
+    # the centre a 15 deg slope's tangential forces read as +1.7 % of vertical support).
+    d_B = ca.repmat(-P["foot_radius"] * (R_WB.T @ ter.n), N_LEGS, 1)
+
+    def contact_forces(q, tau):
+        return contact_point_forces(q, tau, d_B)
+
     ce = _com_and_payload(M, P, S_net, gait, R_WB, R_WH, v_H, cmd[0:3], t, touchdown, contact_forces)
-    wr = _wrench_estimate(M, P, S, S_net["tau"], gait, contact, est, t, contact_forces, dq)
+    wr = _wrench_estimate(M, P, S, S_net["tau"], gait, contact, est, t, contact_forces, dq,
+                          normal_W=ter.n)
     # controller.com.method selects the CoM and the mass (0 paper: eq. 17-24, 1 wrench; the
-    # if_else keeps the paper's values bit for bit).
+    # if_else keeps the paper's values bit for bit). The wrench estimator's values reach the
+    # MPC only with controller.adapt_com (else the nominal CoM [0, 0, c_z]) and
+    # controller.identify_payload (else the nominal mass trunk_mass, no payload); its filters
+    # run whatever (logs, ESTIMATE's wrench_* outputs).
     use_wrench = P["com_method"] > 0.5
-    r_com_B = ca.if_else(use_wrench, wr["r_com"], ce["r_com"])
-    m_r_sel = ca.if_else(use_wrench, wr["m_r"], ce["m_r"])
-    m_pyl_sel = ca.if_else(use_wrench, wr["m_pyl"], ce["m_pyl"])
+    wr_com = ca.if_else(P["adapt_com"] > 0.5, wr["r_com"], ca.vertcat(0, 0, P["wrench_c_z"]))
+    wr_ident = P["identify_payload"] > 0.5
+    r_com_B = ca.if_else(use_wrench, wr_com, ce["r_com"])
+    m_r_sel = ca.if_else(use_wrench, ca.if_else(wr_ident, wr["m_r"], P["trunk_mass"]), ce["m_r"])
+    m_pyl_sel = ca.if_else(use_wrench, ca.if_else(wr_ident, wr["m_pyl"], 0), ce["m_pyl"])
     c_xy_H = (R_HB @ r_com_B)[0:2]
     # The foothold's velocity integral runs with the wrench estimator only: the paper's eq. 17 is
     # itself an integral of the lateral velocity error, and two integrators of one error would
@@ -756,7 +774,8 @@ trot-sideways): with 60 ms the merged gait left V-A's wrench c_x 0.64-1.1 cm off
 0.26-0.44 cm. See :func:`_wrench_estimate`."""
 
 
-def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq) -> dict:
+def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq,
+                     normal_W=None) -> dict:
     """The wrench estimator's tick inside ``controller_sense`` (issue 9; docs/theory.md recipe).
 
     ``tau_net`` (12,) N m: the measured torques with the legs' own dynamics removed (eq. 20).
@@ -773,7 +792,7 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq
     e_z = ca.DM([0, 0, 1])
     # Ground forces of the stance feet in contact (a swing leg's, or a late stance leg's, J^-T tau
     # is its swing force, control/contact.py) and
-    # the contact points (foot centre minus the foot radius along W z), W axes.
+    # the contact points (foot centre minus the foot radius along the ground normal), W axes.
     f_W = ca.vertcat(*[contact[i] * (R_WB @ F_B[3 * i:3 * i + 3]) for i in range(N_LEGS)])
     # Switch guard: with an actuator lag the old pair unloads ~10-15 ms after the scheduled
     # switch, so for a moment the scheduled forces miss (or, with a force-based contact test,
@@ -785,7 +804,9 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq
     # Split guard: the event tests keep switch_guard, the learning its own (learn_guard).
     learn_off = ca.logic_and(gait.trotting, since < P["learn_guard"])
     stance_w = contact * (1 - learn_off)
-    r_W = ca.vertcat(*[R_WB @ est.p_BF[i, :].T - P["foot_radius"] * e_z for i in range(N_LEGS)])
+    # (issue 10: along the estimated ground normal ``normal_W`` (3,) W, if given)
+    n_W = e_z if normal_W is None else normal_W
+    r_W = ca.vertcat(*[R_WB @ est.p_BF[i, :].T - P["foot_radius"] * n_W for i in range(N_LEGS)])
     # Friction patterns (the friction-aware balance): eq. 20 of tanh(dq / v) and of dq (dq: the
     # selected joint velocities), for the feet in contact, W axes.
     P_c = contact_forces(S["q"], ca.tanh(dq / P["wrench_friction_velocity"]))
@@ -796,15 +817,27 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq
                                        gyro=est.w_B, R_WB=ca.reshape(R_WB.T, 9, 1),
                                        phi_c_W=phi_c_W, phi_v_W=phi_v_W,
                                        event_guard=guard))
-    params = WRENCH_PARAMS.pack_sx({f.name: P[_WRENCH_SHARED.get(f.name, "wrench_" + f.name)]
-                                    for f in WRENCH_PARAMS.fields})
+    # Issue 10, slopes: c_z of trunk + identified payload, the payload at payload_height (last
+    # tick's masses). On inclined ground c_z x F is not ~0 and c_z unobservable (one gravity
+    # direction): a c_z error dz biases c_x by dz tan(slope) (0.56 cm for V-E's 60 kg, 0.125 m
+    # high, on 15 deg); on flat ground nothing changes.
+    W0 = WRENCH_MEMORY.unpack(M["wrench"])
+    m_pyl_prev = ca.if_else((W0["n_events"][0] + W0["n_events"][1]) < 0.5, 0,
+                            W0["m"] - W0["m_base"])
+    m_prev = ca.fmax(W0["m"], 1.0)
+    c_z = ((m_prev - m_pyl_prev) * P["wrench_c_z"] + m_pyl_prev * P["wrench_payload_height"]) \
+        / m_prev
+    values = {f.name: P[_WRENCH_SHARED.get(f.name, "wrench_" + f.name)]
+              for f in WRENCH_PARAMS.fields}
+    values["c_z"] = c_z
+    params = WRENCH_PARAMS.pack_sx(values)
     mem_next, out = build_wrench_function()(M["wrench"], inputs, params)
     o = WRENCH_OUTPUT.unpack(out)
     W = WRENCH_MEMORY.unpack(mem_next)
     no_change = (W["n_events"][0] + W["n_events"][1]) < 0.5
     # m_r: the mass before the first load/unload, refined by the filter since (m_base).
     m_r = ca.if_else(no_change, o["m"], o["m_base"])
-    return dict(mem=mem_next, out=o, r_com=ca.vertcat(o["c"], P["wrench_c_z"]), m_r=m_r,
+    return dict(mem=mem_next, out=o, r_com=ca.vertcat(o["c"], c_z), m_r=m_r,
                 m_pyl=o["m"] - m_r, tau_model=tau_model, tau_offset=tau_offset)
 
 
