@@ -178,6 +178,9 @@ WRENCH_MEMORY = Layout("wrench_memory", [
           "component (the impact test's scale, at least the noise model's)"),
     Field("base_age", 3, "s", "time each stance pattern's baseline has learnt [four feet, "
           "pair A, pair B]"),
+    # Event timing (issue 9 events): noise-scaled vertical test.
+    Field("var_z", 1, "N^2", "running variance of the tested vertical innovation e_z minus its "
+          "pattern's baseline (scales the load/unload test's drift and threshold; 0 unlearnt)"),
 ])
 """Everything the estimator remembers from one tick to the next."""
 
@@ -223,6 +226,16 @@ MIN_LATE_SAMPLES = 10
 samples (ticks) ..."""
 MAX_HOLD_FACTOR = 3.0
 """... or, at the latest, this many hold times after it was raised."""
+REBASE_READY_S = 0.15
+"""After a confirmed load/unload every stance pattern's baseline learns again from scratch (a
+cumulative mean, then the ``baseline_time`` average), and the load/unload test runs on a pattern
+once it has learnt this long, s (about one stance of each pair: ~0.7 s of trot): the per-pair
+residual changes with the load, and the old baseline read it as the opposite event (an 'unload'
+0.6 s after a 110 kg load)."""
+DRIFT_SIGMAS = 1.0
+"""Noise-scaled vertical test: the CUSUM drift is at least this many running standard deviations
+of the tested innovation, and the threshold grows in proportion (realistic sensing: ~20 N
+against a 24.5 N drift, unchanged; Table 2's 400 N per foot: ~95 N)."""
 MIN_PAYLOAD = 1.0
 """|m_pyl| below this reports no payload position, kg."""
 
@@ -472,20 +485,31 @@ def build_wrench_function() -> ca.Function:
     e_test = e_z - base
 
     # Load / unload: CUSUM on e_test, suspicion, confirmation after the hold.
-    drift = 0.5 * P["detect_mass"] * GRAVITY
-    armed = ca.sqrt(P_m_prev) < P["arm_sigma"]
+    # Noise-scaled vertical test: drift at least DRIFT_SIGMAS running stds of e_test, the
+    # threshold in proportion (Table 2's 300-400 N of force noise raise both instead of reading
+    # the noise as loads).
+    var_z_prev = ca.if_else(first, 0, M["var_z"])
+    drift0 = 0.5 * P["detect_mass"] * GRAVITY
+    noise_ratio = ca.fmax(1, DRIFT_SIGMAS * ca.sqrt(var_z_prev) / drift0)
+    drift = drift0 * noise_ratio
+    threshold = P["cusum_threshold"] * noise_ratio
+    sigma_ok = ca.sqrt(P_m_prev) < P["arm_sigma"]
     suspect_prev = M["suspect"]
     # ... and only once the current pattern's baseline has learnt for BASELINE_READY
     # baseline times (the first pair stances of the trot otherwise read a sensor offset as a
-    # load: false loads at the trot start).
-    ready = ca.dot(pattern, M["base_age"]) >= BASELINE_READY * P["baseline_time"]
-    armed = ca.logic_and(armed, ready)
+    # load: false loads at the trot start), REBASE_READY_S after a load/unload (re-baselined).
+    had_event = (M["n_events"][0] + M["n_events"][1]) > 0.5
+    ready_time = ca.if_else(had_event, REBASE_READY_S, BASELINE_READY * P["baseline_time"])
+    ready = ca.dot(pattern, M["base_age"]) >= ready_time
+    armed = ca.logic_and(sigma_ok, ready)
     cusum_on = ca.logic_and(ca.logic_and(gate_t, armed),
                             ca.logic_and(1 - in_impact, ca.fabs(suspect_prev) < 0.5))
     s_up, s_dn = cusum_step(M["cusum"][0], M["cusum"][1], e_test, drift, dt, cusum_on)
     # While the gate is shut (a stance switch's guard, no support) the sums hold: a step that
-    # starts before a switch keeps what it accumulated (before: reset every 0.33 s).
-    pause = ca.logic_and(ca.logic_and(1 - gate_t, armed),
+    # starts before a switch keeps what it accumulated (before: reset every 0.33 s). Not
+    # ``armed``: the guard zeroes the stance weights, hence the pattern and its readiness (the
+    # sums were reset at every guard).
+    pause = ca.logic_and(ca.logic_and(1 - gate_t, sigma_ok),
                          ca.logic_and(1 - in_impact, ca.fabs(suspect_prev) < 0.5))
     s_up = ca.if_else(pause, M["cusum"][0], s_up)
     s_dn = ca.if_else(pause, M["cusum"][1], s_dn)
@@ -494,8 +518,8 @@ def build_wrench_function() -> ca.Function:
     snap_dn = ca.if_else(s_dn <= 0, here, M["snap"][3:6])
     tz_up = ca.if_else(s_up <= 0, t, M["t_zero"][0])
     tz_dn = ca.if_else(s_dn <= 0, t, M["t_zero"][1])
-    alarm_up = s_up > P["cusum_threshold"]
-    alarm_dn = ca.logic_and(s_dn > P["cusum_threshold"], 1 - alarm_up)
+    alarm_up = s_up > threshold
+    alarm_dn = ca.logic_and(s_dn > threshold, 1 - alarm_up)
     start = ca.logic_or(alarm_up, alarm_dn)
 
     suspecting = ca.fabs(suspect_prev) > 0.5
@@ -545,8 +569,19 @@ def build_wrench_function() -> ca.Function:
     # The tests' statistics (pattern baselines, innovation variance) learn outside the event
     # guard only: the switch transients stay out of them.
     learn_t = ca.logic_and(learn, 1 - U["event_guard"][0])
-    e_base = M["e_base"] + pattern * (learn_t * dt / P["baseline_time"]) * (e_z - M["e_base"])
-    base_age = M["base_age"] + pattern * learn_t * dt
+    # Re-baselining: a cumulative mean while a pattern's baseline is younger than
+    # baseline_time (weight dt / age), learnt only once the mass has settled (sigma_m below
+    # arm_sigma: not the filter's own convergence after a load); a confirmed load/unload
+    # restarts every pattern's age (the per-pair residual changes with the load).
+    learn_b = ca.logic_and(learn_t, sigma_ok)
+    age_next = M["base_age"] + pattern * learn_b * dt
+    w_base = dt / ca.fmax(ca.fmin(age_next, P["baseline_time"]), dt)
+    e_base = M["e_base"] + pattern * (learn_b * w_base) * (e_z - M["e_base"])
+    base_age = ca.if_else(confirm, ca.DM.zeros(3), age_next)
+    # Running variance of e_test (same samples; clipped like var_e).
+    ez2 = ca.fmin(e_test ** 2, VAR_CLIP * ca.fmax(var_z_prev, drift0 ** 2))
+    learn_z = ca.logic_and(learn_b, ready)
+    var_z = var_z_prev + (learn_z * dt / VAR_TIME_S) * (ez2 - var_z_prev)
     e2 = ca.fmin(0.5 * ca.sumsqr(e_perp), VAR_CLIP * ca.fmax(var_f, var_e_prev))
     # It learns whenever the feet carry the trunk (also during an impact hold-off and the warm-up:
     # a first alarm must not stop it from learning the noise level; the clip bounds a push).
@@ -639,7 +674,7 @@ def build_wrench_function() -> ca.Function:
         late_n=late_n, e_base=e_base, impact_left=impact_left,
         m_old=m_old, c_old=c_old, n_events=n_events, t_events=t_events, k_f=k_f_new,
         P_mf=P_mf, phi_c=phi_c, phi_v=phi_v, mphi_c=mphi_c, mphi_v=mphi_v, m_base=m_base,
-        P_b=P_b, base_age=base_age, var_e=var_e))
+        P_b=P_b, base_age=base_age, var_e=var_e, var_z=var_z))
     out = WRENCH_OUTPUT.pack_sx(dict(
         m=m_new, sigma_m=ca.sqrt(Pm + P["sigma_floor"][0] ** 2), c=c_new,
         sigma_c=ca.sqrt(ca.vertcat(Pc_vec[0], Pc_vec[2]) + P["sigma_floor"][1] ** 2),
