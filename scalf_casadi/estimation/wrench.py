@@ -58,6 +58,13 @@ Events, told apart from the force innovation e = y_f - h_f m rotated to W (:mod:
   when the mean over the first half of its hold exceeded ``VERTICAL_IMPACT_N`` (a
   shove); a smaller one is dropped without an event (noise or a step below ``detect_mass``:
   reporting those as impacts gave false events under realistic sensing).
+  The sums hold through a stance switch's event guard. The test is noise-scaled: drift and
+  threshold grow by max(1, ``DRIFT_SIGMAS`` sigma_z / drift), sigma_z the running std of e_z
+  about its pattern's baseline (sensed-force noise far above the noise model, Table 2's
+  300-400 N, raises the drift instead of reading as loads). After a confirmed load/unload every
+  pattern's baseline is learnt again (a cumulative mean, once sigma_m is below ``arm_sigma``)
+  and the test waits ``REBASE_READY_S`` of it per pattern: the per-pair residual changes with
+  the load (the old baselines read it as the opposite event).
 * **impact** (pendulum strike, push): a transient external wrench, seen as a large horizontal
   force innovation: chi-square (2 dof) of e_xy over its variance above ``impact_chi2``. Updates
   and the CUSUM freeze until ``impact_holdoff`` after the last alarm (nothing is learnt from it;
@@ -181,6 +188,7 @@ WRENCH_MEMORY = Layout("wrench_memory", [
     # Event timing (issue 9 events): noise-scaled vertical test.
     Field("var_z", 1, "N^2", "running variance of the tested vertical innovation e_z minus its "
           "pattern's baseline (scales the load/unload test's drift and threshold; 0 unlearnt)"),
+    Field("var_z_age", 1, "s", "time var_z has learnt (a cumulative mean until VAR_TIME_S)"),
 ])
 """Everything the estimator remembers from one tick to the next."""
 
@@ -578,10 +586,14 @@ def build_wrench_function() -> ca.Function:
     w_base = dt / ca.fmax(ca.fmin(age_next, P["baseline_time"]), dt)
     e_base = M["e_base"] + pattern * (learn_b * w_base) * (e_z - M["e_base"])
     base_age = ca.if_else(confirm, ca.DM.zeros(3), age_next)
-    # Running variance of e_test (same samples; clipped like var_e).
-    ez2 = ca.fmin(e_test ** 2, VAR_CLIP * ca.fmax(var_z_prev, drift0 ** 2))
-    learn_z = ca.logic_and(learn_b, ready)
-    var_z = var_z_prev + (learn_z * dt / VAR_TIME_S) * (ez2 - var_z_prev)
+    # Running variance of e_z about its pattern's (updated) baseline, same samples, clipped like
+    # var_e; a cumulative mean over its first VAR_TIME_S (it must be learnt when the test arms:
+    # Table 2's noise otherwise gave a false load at the first armed tick).
+    ez2 = ca.fmin((e_z - ca.dot(pattern, e_base)) ** 2,
+                  VAR_CLIP * ca.fmax(var_z_prev, drift0 ** 2))
+    var_z_age = M["var_z_age"] + learn_b * dt
+    w_z = dt / ca.fmax(ca.fmin(var_z_age, VAR_TIME_S), dt)
+    var_z = var_z_prev + (learn_b * w_z) * (ez2 - var_z_prev)
     e2 = ca.fmin(0.5 * ca.sumsqr(e_perp), VAR_CLIP * ca.fmax(var_f, var_e_prev))
     # It learns whenever the feet carry the trunk (also during an impact hold-off and the warm-up:
     # a first alarm must not stop it from learning the noise level; the clip bounds a push).
@@ -674,7 +686,8 @@ def build_wrench_function() -> ca.Function:
         late_n=late_n, e_base=e_base, impact_left=impact_left,
         m_old=m_old, c_old=c_old, n_events=n_events, t_events=t_events, k_f=k_f_new,
         P_mf=P_mf, phi_c=phi_c, phi_v=phi_v, mphi_c=mphi_c, mphi_v=mphi_v, m_base=m_base,
-        P_b=P_b, base_age=base_age, var_e=var_e, var_z=var_z))
+        P_b=P_b, base_age=base_age, var_e=var_e, var_z=var_z,
+        var_z_age=var_z_age))
     out = WRENCH_OUTPUT.pack_sx(dict(
         m=m_new, sigma_m=ca.sqrt(Pm + P["sigma_floor"][0] ** 2), c=c_new,
         sigma_c=ca.sqrt(ca.vertcat(Pc_vec[0], Pc_vec[2]) + P["sigma_floor"][1] ** 2),
