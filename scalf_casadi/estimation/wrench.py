@@ -234,12 +234,14 @@ MIN_LATE_SAMPLES = 10
 samples (ticks) ..."""
 MAX_HOLD_FACTOR = 3.0
 """... or, at the latest, this many hold times after it was raised."""
-REBASE_READY_S = 0.15
+REBASE_READY_S = 0.4
 """After a confirmed load/unload every stance pattern's baseline learns again from scratch (a
 cumulative mean, then the ``baseline_time`` average), and the load/unload test runs on a pattern
-once it has learnt this long, s (about one stance of each pair: ~0.7 s of trot): the per-pair
+once it has learnt this long, s (about two stances of each pair, ~1.3 s of trot): the per-pair
 residual changes with the load, and the old baseline read it as the opposite event (an 'unload'
-0.6 s after a 110 kg load)."""
+0.6 s after a 110 kg load). 0.15 s (one stance) was not enough: the first stance after the load
+still carries the friction estimate's settling (82 kg, tuning draw 1, seed 4: a baseline 40 N
+off and a false load 1.2 s after the load at cusum_threshold 1.5 N s)."""
 DRIFT_SIGMAS = 1.0
 """Noise-scaled vertical test: the CUSUM drift is at least this many running standard deviations
 of the tested innovation, and the threshold grows in proportion (realistic sensing: ~20 N
