@@ -246,6 +246,11 @@ DRIFT_SIGMAS = 1.0
 """Noise-scaled vertical test: the CUSUM drift is at least this many running standard deviations
 of the tested innovation, and the threshold grows in proportion (realistic sensing: ~20 N
 against a 24.5 N drift, unchanged; Table 2's 400 N per foot: ~95 N)."""
+PERSIST_SIGMAS = 0.5
+"""A suspicion is confirmed only if the mean over the second half of its hold exceeds the drift by
+this many running stds of the tested innovation (V-D at 0.2 m/s, seed 0, cusum_threshold 1.5 N s:
+a +35 N swell in one stance, 23 N std, read as a load at 16.6 s; realistic: ~11 N, so a step of
+detect_mass 5 kg, 49 N, still passes)."""
 MIN_PAYLOAD = 1.0
 """|m_pyl| below this reports no payload position, kg."""
 
@@ -549,7 +554,10 @@ def build_wrench_function() -> ca.Function:
     early_mean = suspect_prev * early_sum / ca.fmax(early_n, 1)
     # A step (or a ramped load) holds its level; a transient decays: the second half of the
     # hold must stay beyond the drift and above half the first half.
-    persists = ca.logic_and(late_mean > drift, late_mean > 0.5 * early_mean)
+    # ... by PERSIST_SIGMAS running stds of e_test (a within-stance swell of the moving-load
+    # trot, ~35 N for 0.15 s, is not a load).
+    persists = ca.logic_and(late_mean > drift + PERSIST_SIGMAS * ca.sqrt(var_z_prev),
+                            late_mean > 0.5 * early_mean)
     confirm = ca.logic_and(ca.logic_and(decide, persists), 1 - in_impact)
     dropped_by_impact = ca.logic_and(suspecting, in_impact)
     cancel = ca.logic_or(ca.logic_and(decide, 1 - persists), dropped_by_impact)
