@@ -981,17 +981,16 @@ REALISM_PRESETS: dict[str, dict] = {
         # draws of scripts/wrench_subset.py and moving-load; docs/wrench-evaluation.md);
         # q_mass 1 kg/sqrt(s) (was 0.2: the mass filter kept the first seconds' bias, while the
         # torque offset and the friction settle, 2-3 kg on the tuning draws' seeds 3-4).
-        # Event timing (issue 9 events): cusum_threshold 2 -> 1.5 N s, with the CUSUM held
-        # through the switch guard and the re-baselining after a load (estimation/wrench.py):
-        # the 15-17 kg tuning draws were confirmed 0.37 s after the load (the CUSUM 0.36 N s
-        # short when a switch guard began), 0.28 s now; chosen on tune150 and Table 3 only.
+        # cusum_threshold stays 2 N s: 1.5 confirmed the 15-17 kg tuning draws 0.28 s after the
+        # load instead of 0.37 s, but gave a false unload in the 10-minute moving-load trot
+        # (550.4 s; docs/wrench-evaluation.md, "Event timing").
         "controller": {"estimator": {"attitude": "filter", "joint_velocity": "difference"},
                        "com": {"method": "wrench"},
                        "wrench": {"sigma_force": 190.0, "detect_mass": 5.0,
                                   "sigma_moment": 300.0, "torque_offset_time": 2.0,
                                   "sigma_floor": [2.0, 0.003],
                                   "sigma_friction": [20.0, 10.0], "hold_time": 0.1,
-                                  "cusum_threshold": 1.5, "q_mass": 1.0}},
+                                  "cusum_threshold": 2.0, "q_mass": 1.0}},
     },
 }
 """What ``plant.realism`` fills in: nested tables of defaults, under the keys a scenario sets."""
