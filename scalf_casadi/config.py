@@ -987,6 +987,9 @@ REALISM_PRESETS: dict[str, dict] = {
         # draws of scripts/wrench_subset.py and moving-load; docs/wrench-evaluation.md);
         # q_mass 1 kg/sqrt(s) (was 0.2: the mass filter kept the first seconds' bias, while the
         # torque offset and the friction settle, 2-3 kg on the tuning draws' seeds 3-4).
+        # cusum_threshold stays 2 N s: 1.5 confirmed the 15-17 kg tuning draws 0.28 s after the
+        # load instead of 0.37 s, but gave a false unload in the 10-minute moving-load trot
+        # (550.4 s; docs/wrench-evaluation.md, "Event timing").
         "controller": {"estimator": {"attitude": "filter", "joint_velocity": "difference"},
                        "com": {"method": "wrench"},
                        "wrench": {"sigma_force": 190.0, "detect_mass": 5.0,

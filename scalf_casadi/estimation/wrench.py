@@ -58,6 +58,13 @@ Events, told apart from the force innovation e = y_f - h_f m rotated to W (:mod:
   when the mean over the first half of its hold exceeded ``VERTICAL_IMPACT_N`` (a
   shove); a smaller one is dropped without an event (noise or a step below ``detect_mass``:
   reporting those as impacts gave false events under realistic sensing).
+  The sums hold through a stance switch's event guard. The test is noise-scaled: drift and
+  threshold grow by max(1, ``DRIFT_SIGMAS`` sigma_z / drift), sigma_z the running std of e_z
+  about its pattern's baseline (sensed-force noise far above the noise model, Table 2's
+  300-400 N, raises the drift instead of reading as loads). After a confirmed load/unload every
+  pattern's baseline is learnt again (a cumulative mean, once sigma_m is below ``arm_sigma``)
+  and the test waits ``REBASE_READY_S`` of it per pattern: the per-pair residual changes with
+  the load (the old baselines read it as the opposite event).
 * **impact** (pendulum strike, push): a transient external wrench, seen as a large horizontal
   force innovation: chi-square (2 dof) of e_xy over its variance above ``impact_chi2``. Updates
   and the CUSUM freeze until ``impact_holdoff`` after the last alarm (nothing is learnt from it;
@@ -178,6 +185,10 @@ WRENCH_MEMORY = Layout("wrench_memory", [
           "component (the impact test's scale, at least the noise model's)"),
     Field("base_age", 3, "s", "time each stance pattern's baseline has learnt [four feet, "
           "pair A, pair B]"),
+    # Event timing (issue 9 events): noise-scaled vertical test.
+    Field("var_z", 1, "N^2", "running variance of the tested vertical innovation e_z minus its "
+          "pattern's baseline (scales the load/unload test's drift and threshold; 0 unlearnt)"),
+    Field("var_z_age", 1, "s", "time var_z has learnt (a cumulative mean until VAR_TIME_S)"),
 ])
 """Everything the estimator remembers from one tick to the next."""
 
@@ -223,6 +234,23 @@ MIN_LATE_SAMPLES = 10
 samples (ticks) ..."""
 MAX_HOLD_FACTOR = 3.0
 """... or, at the latest, this many hold times after it was raised."""
+REBASE_READY_S = 0.4
+"""After a confirmed load/unload every stance pattern's baseline learns again from scratch (a
+cumulative mean, then the ``baseline_time`` average), and the load/unload test runs on a pattern
+once it has learnt this long, s (about two stances of each pair, ~1.3 s of trot): the per-pair
+residual changes with the load, and the old baseline read it as the opposite event (an 'unload'
+0.6 s after a 110 kg load). 0.15 s (one stance) was not enough: the first stance after the load
+still carries the friction estimate's settling (82 kg, tuning draw 1, seed 4: a baseline 40 N
+off and a false load 1.2 s after the load at cusum_threshold 1.5 N s)."""
+DRIFT_SIGMAS = 1.0
+"""Noise-scaled vertical test: the CUSUM drift is at least this many running standard deviations
+of the tested innovation, and the threshold grows in proportion (realistic sensing: ~20 N
+against a 24.5 N drift, unchanged; Table 2's 400 N per foot: ~95 N)."""
+PERSIST_SIGMAS = 0.5
+"""A suspicion is confirmed only if the mean over the second half of its hold exceeds the drift by
+this many running stds of the tested innovation (V-D at 0.2 m/s, seed 0, cusum_threshold 1.5 N s:
+a +35 N swell in one stance, 23 N std, read as a load at 16.6 s; realistic: ~11 N, so a step of
+detect_mass 5 kg, 49 N, still passes)."""
 MIN_PAYLOAD = 1.0
 """|m_pyl| below this reports no payload position, kg."""
 
@@ -472,20 +500,31 @@ def build_wrench_function() -> ca.Function:
     e_test = e_z - base
 
     # Load / unload: CUSUM on e_test, suspicion, confirmation after the hold.
-    drift = 0.5 * P["detect_mass"] * GRAVITY
-    armed = ca.sqrt(P_m_prev) < P["arm_sigma"]
+    # Noise-scaled vertical test: drift at least DRIFT_SIGMAS running stds of e_test, the
+    # threshold in proportion (Table 2's 300-400 N of force noise raise both instead of reading
+    # the noise as loads).
+    var_z_prev = ca.if_else(first, 0, M["var_z"])
+    drift0 = 0.5 * P["detect_mass"] * GRAVITY
+    noise_ratio = ca.fmax(1, DRIFT_SIGMAS * ca.sqrt(var_z_prev) / drift0)
+    drift = drift0 * noise_ratio
+    threshold = P["cusum_threshold"] * noise_ratio
+    sigma_ok = ca.sqrt(P_m_prev) < P["arm_sigma"]
     suspect_prev = M["suspect"]
     # ... and only once the current pattern's baseline has learnt for BASELINE_READY
     # baseline times (the first pair stances of the trot otherwise read a sensor offset as a
-    # load: false loads at the trot start).
-    ready = ca.dot(pattern, M["base_age"]) >= BASELINE_READY * P["baseline_time"]
-    armed = ca.logic_and(armed, ready)
+    # load: false loads at the trot start), REBASE_READY_S after a load/unload (re-baselined).
+    had_event = (M["n_events"][0] + M["n_events"][1]) > 0.5
+    ready_time = ca.if_else(had_event, REBASE_READY_S, BASELINE_READY * P["baseline_time"])
+    ready = ca.dot(pattern, M["base_age"]) >= ready_time
+    armed = ca.logic_and(sigma_ok, ready)
     cusum_on = ca.logic_and(ca.logic_and(gate_t, armed),
                             ca.logic_and(1 - in_impact, ca.fabs(suspect_prev) < 0.5))
     s_up, s_dn = cusum_step(M["cusum"][0], M["cusum"][1], e_test, drift, dt, cusum_on)
     # While the gate is shut (a stance switch's guard, no support) the sums hold: a step that
-    # starts before a switch keeps what it accumulated (before: reset every 0.33 s).
-    pause = ca.logic_and(ca.logic_and(1 - gate_t, armed),
+    # starts before a switch keeps what it accumulated (before: reset every 0.33 s). Not
+    # ``armed``: the guard zeroes the stance weights, hence the pattern and its readiness (the
+    # sums were reset at every guard).
+    pause = ca.logic_and(ca.logic_and(1 - gate_t, sigma_ok),
                          ca.logic_and(1 - in_impact, ca.fabs(suspect_prev) < 0.5))
     s_up = ca.if_else(pause, M["cusum"][0], s_up)
     s_dn = ca.if_else(pause, M["cusum"][1], s_dn)
@@ -494,8 +533,8 @@ def build_wrench_function() -> ca.Function:
     snap_dn = ca.if_else(s_dn <= 0, here, M["snap"][3:6])
     tz_up = ca.if_else(s_up <= 0, t, M["t_zero"][0])
     tz_dn = ca.if_else(s_dn <= 0, t, M["t_zero"][1])
-    alarm_up = s_up > P["cusum_threshold"]
-    alarm_dn = ca.logic_and(s_dn > P["cusum_threshold"], 1 - alarm_up)
+    alarm_up = s_up > threshold
+    alarm_dn = ca.logic_and(s_dn > threshold, 1 - alarm_up)
     start = ca.logic_or(alarm_up, alarm_dn)
 
     suspecting = ca.fabs(suspect_prev) > 0.5
@@ -515,7 +554,10 @@ def build_wrench_function() -> ca.Function:
     early_mean = suspect_prev * early_sum / ca.fmax(early_n, 1)
     # A step (or a ramped load) holds its level; a transient decays: the second half of the
     # hold must stay beyond the drift and above half the first half.
-    persists = ca.logic_and(late_mean > drift, late_mean > 0.5 * early_mean)
+    # ... by PERSIST_SIGMAS running stds of e_test (a within-stance swell of the moving-load
+    # trot, ~35 N for 0.15 s, is not a load).
+    persists = ca.logic_and(late_mean > drift + PERSIST_SIGMAS * ca.sqrt(var_z_prev),
+                            late_mean > 0.5 * early_mean)
     confirm = ca.logic_and(ca.logic_and(decide, persists), 1 - in_impact)
     dropped_by_impact = ca.logic_and(suspecting, in_impact)
     cancel = ca.logic_or(ca.logic_and(decide, 1 - persists), dropped_by_impact)
@@ -545,8 +587,23 @@ def build_wrench_function() -> ca.Function:
     # The tests' statistics (pattern baselines, innovation variance) learn outside the event
     # guard only: the switch transients stay out of them.
     learn_t = ca.logic_and(learn, 1 - U["event_guard"][0])
-    e_base = M["e_base"] + pattern * (learn_t * dt / P["baseline_time"]) * (e_z - M["e_base"])
-    base_age = M["base_age"] + pattern * learn_t * dt
+    # Re-baselining: a cumulative mean while a pattern's baseline is younger than
+    # baseline_time (weight dt / age), learnt only once the mass has settled (sigma_m below
+    # arm_sigma: not the filter's own convergence after a load); a confirmed load/unload
+    # restarts every pattern's age (the per-pair residual changes with the load).
+    learn_b = ca.logic_and(learn_t, sigma_ok)
+    age_next = M["base_age"] + pattern * learn_b * dt
+    w_base = dt / ca.fmax(ca.fmin(age_next, P["baseline_time"]), dt)
+    e_base = M["e_base"] + pattern * (learn_b * w_base) * (e_z - M["e_base"])
+    base_age = ca.if_else(confirm, ca.DM.zeros(3), age_next)
+    # Running variance of e_z about its pattern's (updated) baseline, same samples, clipped like
+    # var_e; a cumulative mean over its first VAR_TIME_S (it must be learnt when the test arms:
+    # Table 2's noise otherwise gave a false load at the first armed tick).
+    ez2 = ca.fmin((e_z - ca.dot(pattern, e_base)) ** 2,
+                  VAR_CLIP * ca.fmax(var_z_prev, drift0 ** 2))
+    var_z_age = M["var_z_age"] + learn_b * dt
+    w_z = dt / ca.fmax(ca.fmin(var_z_age, VAR_TIME_S), dt)
+    var_z = var_z_prev + (learn_b * w_z) * (ez2 - var_z_prev)
     e2 = ca.fmin(0.5 * ca.sumsqr(e_perp), VAR_CLIP * ca.fmax(var_f, var_e_prev))
     # It learns whenever the feet carry the trunk (also during an impact hold-off and the warm-up:
     # a first alarm must not stop it from learning the noise level; the clip bounds a push).
@@ -639,7 +696,8 @@ def build_wrench_function() -> ca.Function:
         late_n=late_n, e_base=e_base, impact_left=impact_left,
         m_old=m_old, c_old=c_old, n_events=n_events, t_events=t_events, k_f=k_f_new,
         P_mf=P_mf, phi_c=phi_c, phi_v=phi_v, mphi_c=mphi_c, mphi_v=mphi_v, m_base=m_base,
-        P_b=P_b, base_age=base_age, var_e=var_e))
+        P_b=P_b, base_age=base_age, var_e=var_e, var_z=var_z,
+        var_z_age=var_z_age))
     out = WRENCH_OUTPUT.pack_sx(dict(
         m=m_new, sigma_m=ca.sqrt(Pm + P["sigma_floor"][0] ** 2), c=c_new,
         sigma_c=ca.sqrt(ca.vertcat(Pc_vec[0], Pc_vec[2]) + P["sigma_floor"][1] ** 2),
