@@ -981,10 +981,14 @@ REALISM_PRESETS: dict[str, dict] = {
         # draws of scripts/wrench_subset.py and moving-load; docs/wrench-evaluation.md);
         # q_mass 1 kg/sqrt(s) (was 0.2: the mass filter kept the first seconds' bias, while the
         # torque offset and the friction settle, 2-3 kg on the tuning draws' seeds 3-4).
+        # torque_offset_time 0.5 s (was 2: the offset average was still settling at a load 3 s
+        # after power-on and through the 3.5 s until the payload is read, which the payload
+        # inherited as a drift of m and c; Table 3 and the tune150 draws, docs/wrench-evaluation.md
+        # "Payload mass and position").
         "controller": {"estimator": {"attitude": "filter", "joint_velocity": "difference"},
                        "com": {"method": "wrench"},
                        "wrench": {"sigma_force": 190.0, "detect_mass": 5.0,
-                                  "sigma_moment": 300.0, "torque_offset_time": 2.0,
+                                  "sigma_moment": 300.0, "torque_offset_time": 0.5,
                                   "sigma_floor": [2.0, 0.003],
                                   "sigma_friction": [20.0, 10.0], "hold_time": 0.1,
                                   "cusum_threshold": 2.0, "q_mass": 1.0}},

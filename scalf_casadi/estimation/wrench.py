@@ -178,6 +178,12 @@ WRENCH_MEMORY = Layout("wrench_memory", [
           "component (the impact test's scale, at least the noise model's)"),
     Field("base_age", 3, "s", "time each stance pattern's baseline has learnt [four feet, "
           "pair A, pair B]"),
+    # Payload reference (issue 9, payload mass and position; see REF_STAGES): [m, c_x, c_y]
+    # sampled every REF_PERIOD_S, newest first, held while a load/unload is suspected.
+    Field("ref_m", 6, "kg", "mass estimate of each reference stage, newest first"),
+    Field("ref_c", 12, "m", "CoM estimate [c_x, c_y] of each stage, stacked, B"),
+    Field("ref_t", 6, "s", "controller time each stage was sampled (1e9: empty)"),
+    Field("ref_left", 1, "s", "time to the next reference sample"),
 ])
 """Everything the estimator remembers from one tick to the next."""
 
@@ -225,6 +231,22 @@ MAX_HOLD_FACTOR = 3.0
 """... or, at the latest, this many hold times after it was raised."""
 MIN_PAYLOAD = 1.0
 """|m_pyl| below this reports no payload position, kg."""
+REF_STAGES = 6
+"""Payload reference: the estimate [m, c_x, c_y] is sampled every :data:`REF_PERIOD_S` into a
+chain of this many stages (newest first; the chain holds while a load/unload is suspected, so
+it spans the 0.6 s before the suspicion). A confirmed load/unload takes as its "before" values
+(``m_old``, ``c_old``, and ``m_base`` at the first change) the newest stage sampled at least
+:data:`REF_MARGIN_S` before the change's estimated onset, instead of the filter's values at the
+onset: the onset is when the CUSUM last left 0, and a CUSUM that restarts during the 0.2 s load
+ramp (a stance switch's transient pulls it back to 0) puts the onset after the filter has
+already learnt part of the load (tuning draw 14.9 kg, seed 4: onset 3.266 s for a ramp from 3.0
+s, m had risen 303.4 -> 304.2 kg; the payload read 1.06 kg low)."""
+REF_PERIOD_S = 0.1
+"""Sampling period of the payload reference chain, s."""
+REF_MARGIN_S = 0.2
+"""The "before" values of a load/unload are at least this long before its onset, s (the load
+ramp, 0.2 s; chosen on the traces of Table 3 c1 20 / 100 kg seed 0, c4 20 kg seed 2 and the
+tuning draw 14.9 kg seed 4)."""
 
 
 @dataclass(frozen=True)
@@ -333,7 +355,9 @@ class WrenchEstimator:
         """
         return WRENCH_MEMORY.pack(dict(
             m=mass, P_m=sigma_mass ** 2, c=com, P_c=[sigma_com ** 2, 0.0, sigma_com ** 2],
-            m_old=mass, c_old=com, t_events=[-1.0, -1.0, -1.0]), default=0.0)
+            m_old=mass, c_old=com, t_events=[-1.0, -1.0, -1.0],
+            ref_m=[mass] * REF_STAGES, ref_c=list(com) * REF_STAGES, ref_t=[1e9] * REF_STAGES),
+            default=0.0)
 
     @staticmethod
     def function() -> ca.Function:
@@ -566,11 +590,19 @@ def build_wrench_function() -> ca.Function:
     # constant state; later friction information then corrects it through the correlations
     # (the payload is m - m_base: both share the friction estimate's error).
     pb = M["P_b"]
+    # Payload reference (REF_STAGES): the newest stage sampled REF_MARGIN_S before the onset
+    # (the filter's values at the onset if none is).
+    m_ref, c_ref = m0, c0
+    thr = M["suspect_onset"] - REF_MARGIN_S
+    for i in reversed(range(REF_STAGES)):
+        ok_i = M["ref_t"][i] <= thr
+        m_ref = ca.if_else(ok_i, M["ref_m"][i], m_ref)
+        c_ref = ca.if_else(ok_i, M["ref_c"][2 * i:2 * i + 2], c_ref)
     first_change = ca.logic_and(confirm, (M["n_events"][0] + M["n_events"][1]) < 0.5)
     had_change = (M["n_events"][0] + M["n_events"][1]) > 0.5
     col_b = ca.if_else(first_change, P3[:, 0], pb[0:3])
     var_b = ca.if_else(first_change, P3[0, 0], pb[3])
-    b0 = ca.if_else(first_change, m0, M["m_base"])
+    b0 = ca.if_else(first_change, m_ref, M["m_base"])
     P4 = ca.vertcat(ca.horzcat(P3, col_b), ca.horzcat(col_b.T, var_b))
     P4 = P4 + ca.diag(ca.vertcat(P["q_mass"] ** 2 * dt + inflate_m, 0, 0, 0))
     R_m = P["sigma_force"] ** 2
@@ -609,6 +641,16 @@ def build_wrench_function() -> ca.Function:
     c_new = ca.fmin(ca.fmax(c_new, -P["com_limit"]), P["com_limit"])
     Pc_vec = ca.vertcat(Pc[0, 0], 0.5 * (Pc[0, 1] + Pc[1, 0]), Pc[1, 1])
 
+    # Payload reference chain: a sample every REF_PERIOD_S, held while a load/unload is
+    # suspected (the estimates are frozen then, and the chain keeps the time before the onset).
+    hold_ref = ca.logic_or(keep_suspect, suspecting)
+    due = ca.logic_and(M["ref_left"] <= 0, 1 - hold_ref)
+    ref_left = ca.if_else(due, REF_PERIOD_S - dt, ca.if_else(hold_ref, M["ref_left"],
+                                                             M["ref_left"] - dt))
+    ref_m = ca.if_else(due, ca.vertcat(m_new, M["ref_m"][0:REF_STAGES - 1]), M["ref_m"])
+    ref_c = ca.if_else(due, ca.vertcat(c_new, M["ref_c"][0:2 * REF_STAGES - 2]), M["ref_c"])
+    ref_t = ca.if_else(due, ca.vertcat(t, M["ref_t"][0:REF_STAGES - 1]), M["ref_t"])
+
     # Events and the payload.
     is_load = ca.logic_and(confirm, suspect_prev > 0)
     is_unload = ca.logic_and(confirm, suspect_prev < 0)
@@ -623,8 +665,8 @@ def build_wrench_function() -> ca.Function:
     t_events = ca.vertcat(ca.if_else(is_load, event_time, M["t_events"][0]),
                           ca.if_else(is_unload, event_time, M["t_events"][1]),
                           ca.if_else(imp_event, event_time, M["t_events"][2]))
-    m_old = ca.if_else(confirm, m0, M["m_old"])
-    c_old = ca.if_else(confirm, c0, M["c_old"])
+    m_old = ca.if_else(confirm, m_ref, M["m_old"])
+    c_old = ca.if_else(confirm, c_ref, M["c_old"])
     any_change = (n_events[0] + n_events[1]) > 0
     m_pyl = ca.if_else(any_change, m_new - m_old, 0)
     big = ca.fabs(m_pyl) >= MIN_PAYLOAD
@@ -639,7 +681,8 @@ def build_wrench_function() -> ca.Function:
         late_n=late_n, e_base=e_base, impact_left=impact_left,
         m_old=m_old, c_old=c_old, n_events=n_events, t_events=t_events, k_f=k_f_new,
         P_mf=P_mf, phi_c=phi_c, phi_v=phi_v, mphi_c=mphi_c, mphi_v=mphi_v, m_base=m_base,
-        P_b=P_b, base_age=base_age, var_e=var_e))
+        P_b=P_b, base_age=base_age, var_e=var_e, ref_m=ref_m, ref_c=ref_c, ref_t=ref_t,
+        ref_left=ref_left))
     out = WRENCH_OUTPUT.pack_sx(dict(
         m=m_new, sigma_m=ca.sqrt(Pm + P["sigma_floor"][0] ** 2), c=c_new,
         sigma_c=ca.sqrt(ca.vertcat(Pc_vec[0], Pc_vec[2]) + P["sigma_floor"][1] ** 2),
