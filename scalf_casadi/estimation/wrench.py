@@ -63,7 +63,9 @@ Events, told apart from the force innovation e = y_f - h_f m rotated to W (:mod:
   and the CUSUM freeze until ``impact_holdoff`` after the last alarm (nothing is learnt from it;
   a pending load suspicion is dropped).
 * **payload**: m_pyl = m - m_old and its position p_pyl = (m c - m_old c_old) / m_pyl (B, m),
-  m_old and c_old the estimates frozen at the last load/unload. No cabin position is needed.
+  m_old and c_old the estimates before the last load/unload: the newest sample of a reference
+  chain (:data:`REF_STAGES`) taken at least :data:`REF_MARGIN_S` before its onset. No cabin
+  position is needed.
 
 Every estimate comes with its standard deviation (square roots of P).
 """
