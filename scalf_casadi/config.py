@@ -990,10 +990,14 @@ REALISM_PRESETS: dict[str, dict] = {
         # cusum_threshold stays 2 N s: 1.5 confirmed the 15-17 kg tuning draws 0.28 s after the
         # load instead of 0.37 s, but gave a false unload in the 10-minute moving-load trot
         # (550.4 s; docs/wrench-evaluation.md, "Event timing").
+        # torque_offset_time 0.5 s (was 2: the offset average was still settling at a load 3 s
+        # after power-on and through the 3.5 s until the payload is read, which the payload
+        # inherited as a drift of m and c; Table 3 and the tune150 draws, docs/wrench-evaluation.md
+        # "Payload mass and position").
         "controller": {"estimator": {"attitude": "filter", "joint_velocity": "difference"},
                        "com": {"method": "wrench"},
                        "wrench": {"sigma_force": 190.0, "detect_mass": 5.0,
-                                  "sigma_moment": 300.0, "torque_offset_time": 2.0,
+                                  "sigma_moment": 300.0, "torque_offset_time": 0.5,
                                   "sigma_floor": [2.0, 0.003],
                                   "sigma_friction": [20.0, 10.0], "hold_time": 0.1,
                                   "cusum_threshold": 2.0, "q_mass": 1.0}},
