@@ -145,7 +145,7 @@ def build_library(name: str, functions: list[ca.Function],
         # writes and compiles under an exclusive lock, the others wait and then find the finished
         # library. The compiler writes a file of its own (pid in the name), renamed into place
         # when complete, so a library being written is never the one another process loads.
-        with _folder_lock(folder):
+        with build_lock(folder / ".lock"):
             if lib.is_file() and manifest.is_file():
                 return lib
             shutil.copy(c_file, folder / c_file.name)
@@ -168,15 +168,17 @@ def build_library(name: str, functions: list[ca.Function],
 
 
 @contextlib.contextmanager
-def _folder_lock(folder: Path) -> Iterator[None]:
-    """An exclusive advisory lock on ``folder/.lock`` (POSIX ``flock``; no lock where ``fcntl``
-    does not exist)."""
+def build_lock(lock_file: Path) -> Iterator[None]:
+    """An exclusive advisory lock on ``lock_file`` (created if missing) for one build of the
+    build folder: concurrent processes building the same artefact wait for each other (POSIX
+    ``flock``; no lock where ``fcntl`` does not exist)."""
     try:
         import fcntl
     except ImportError:  # pragma: no cover - not POSIX
         yield
         return
-    with open(folder / ".lock", "a") as fh:
+    lock_file.parent.mkdir(parents=True, exist_ok=True)
+    with open(lock_file, "a") as fh:
         fcntl.flock(fh, fcntl.LOCK_EX)
         try:
             yield

@@ -38,8 +38,8 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from scalf_casadi.codegen.build import (BUILD_DIR, CASADI_DIR, CompilerNotFound, generate_c,
-                                        solver_link_flags)
+from scalf_casadi.codegen.build import (BUILD_DIR, CASADI_DIR, CompilerNotFound, build_lock,
+                                        generate_c, solver_link_flags)
 from scalf_casadi.config import (MODEL_DIR, PAYLOAD_RAMP_S, ControllerConfig, PlantConfig,
                                  ScenarioConfig)
 from scalf_casadi.conventions import ACTUATOR_NAMES, FOOT_NAMES, JOINT_NAMES
@@ -450,61 +450,67 @@ def _build(r: _Recipe, fmi_version: int, out_dir: Path | None, opt: str) -> FmuB
         return _finish(FmuBuild(fmu_path, folder, r.identifier, fmi_version, r.table, True, 0.0),
                        out_dir)
 
-    if folder.exists():
-        shutil.rmtree(folder)
-    tree = folder / "fmu"
-    src_dir, bin_dir = tree / "sources", tree / "binaries" / PLATFORM_DIR[fmi_version]
-    src_dir.mkdir(parents=True)
-    bin_dir.mkdir(parents=True)
-    sources["config.h"] = r.table.config_h(guid, r.config_extra)
-    for name, text in sources.items():
-        (src_dir / name).write_text(text)
-    if fmi_version == 3:
-        (src_dir / "buildDescription.xml").write_text(_build_description(r, sources, flags))
-    (tree / "modelDescription.xml").write_text(r.table.model_description(
-        fmi_version, guid, f"scalf_casadi (fmu/{r.model_dir}, variable table "
-        "scalf_casadi/fmu/variables.py)"))
-    for name, p in r.resources.items():
-        dst = tree / "resources" / name
-        dst.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy(p, dst)
-    for name, p in r.binaries.items():
-        shutil.copy(p, bin_dir / name)
+    # Concurrent builds of one FMU (Dask workers, pytest-xdist) take turns; the second finds the
+    # first one's result.
+    with build_lock(BUILD_DIR / f"fmu-{digest}.lock"):
+        if fmu_path.is_file() and manifest.is_file():
+            return _finish(FmuBuild(fmu_path, folder, r.identifier, fmi_version, r.table, True,
+                                    0.0), out_dir)
+        if folder.exists():
+            shutil.rmtree(folder)
+        tree = folder / "fmu"
+        src_dir, bin_dir = tree / "sources", tree / "binaries" / PLATFORM_DIR[fmi_version]
+        src_dir.mkdir(parents=True)
+        bin_dir.mkdir(parents=True)
+        sources["config.h"] = r.table.config_h(guid, r.config_extra)
+        for name, text in sources.items():
+            (src_dir / name).write_text(text)
+        if fmi_version == 3:
+            (src_dir / "buildDescription.xml").write_text(_build_description(r, sources, flags))
+        (tree / "modelDescription.xml").write_text(r.table.model_description(
+            fmi_version, guid, f"scalf_casadi (fmu/{r.model_dir}, variable table "
+            "scalf_casadi/fmu/variables.py)"))
+        for name, p in r.resources.items():
+            dst = tree / "resources" / name
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy(p, dst)
+        for name, p in r.binaries.items():
+            shutil.copy(p, bin_dir / name)
 
-    t0 = time.perf_counter()
-    includes = [f"-I{src_dir}", f"-I{fmi_headers}", *[f"-I{d}" for d in r.include_dirs]]
-    objects = []
-    obj_dir = folder / "obj"
-    obj_dir.mkdir()
-    for name in sources:
-        if not name.endswith(".c") or (name in GLUE_FILE.values()
-                                       and name != GLUE_FILE[fmi_version]):
-            continue
-        if name in r.cached_units:
-            objects.append(_cached_object(cc, flags, includes, src_dir / name))
-        else:
-            obj = obj_dir / (Path(name).stem + ".o")
-            _run([cc, *flags, *includes, "-c", str(src_dir / name), "-o", str(obj)])
-            objects.append(obj)
-    so = bin_dir / f"{r.identifier}.so"
-    link = [a.replace("{bindir}", str(bin_dir)) for a in r.link]
-    _run([cc, "-shared", "-fvisibility=hidden", *map(str, objects), "-o", str(so), *link,
-          "-Wl,--exclude-libs,ALL", "-Wl,--no-undefined"])
-    compile_s = time.perf_counter() - t0
-    shutil.rmtree(obj_dir)
+        t0 = time.perf_counter()
+        includes = [f"-I{src_dir}", f"-I{fmi_headers}", *[f"-I{d}" for d in r.include_dirs]]
+        objects = []
+        obj_dir = folder / "obj"
+        obj_dir.mkdir()
+        for name in sources:
+            if not name.endswith(".c") or (name in GLUE_FILE.values()
+                                           and name != GLUE_FILE[fmi_version]):
+                continue
+            if name in r.cached_units:
+                objects.append(_cached_object(cc, flags, includes, src_dir / name))
+            else:
+                obj = obj_dir / (Path(name).stem + ".o")
+                _run([cc, *flags, *includes, "-c", str(src_dir / name), "-o", str(obj)])
+                objects.append(obj)
+        so = bin_dir / f"{r.identifier}.so"
+        link = [a.replace("{bindir}", str(bin_dir)) for a in r.link]
+        _run([cc, "-shared", "-fvisibility=hidden", *map(str, objects), "-o", str(so), *link,
+              "-Wl,--exclude-libs,ALL", "-Wl,--no-undefined"])
+        compile_s = time.perf_counter() - t0
+        shutil.rmtree(obj_dir)
 
-    tmp = fmu_path.with_suffix(".fmu.tmp")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
-        for p in sorted(tree.rglob("*")):
-            if p.is_file():
-                zf.write(p, p.relative_to(tree).as_posix())
-    os.replace(tmp, fmu_path)
-    manifest.write_text(json.dumps({
-        "identifier": r.identifier, "fmi_version": fmi_version, "hash": digest, "guid": guid,
-        "compiler": [cc, *flags], "link": link, "versions": r.versions,
-        "compile_s": round(compile_s, 2), "variables": r.table.n_variables}, indent=2))
-    return _finish(FmuBuild(fmu_path, folder, r.identifier, fmi_version, r.table, False,
-                            compile_s), out_dir)
+        tmp = fmu_path.with_suffix(f".{os.getpid()}.fmu.tmp")  # never shared by two builds
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+            for p in sorted(tree.rglob("*")):
+                if p.is_file():
+                    zf.write(p, p.relative_to(tree).as_posix())
+        os.replace(tmp, fmu_path)
+        manifest.write_text(json.dumps({
+            "identifier": r.identifier, "fmi_version": fmi_version, "hash": digest, "guid": guid,
+            "compiler": [cc, *flags], "link": link, "versions": r.versions,
+            "compile_s": round(compile_s, 2), "variables": r.table.n_variables}, indent=2))
+        return _finish(FmuBuild(fmu_path, folder, r.identifier, fmi_version, r.table, False,
+                                compile_s), out_dir)
 
 
 def _finish(b: FmuBuild, out_dir: Path | None) -> FmuBuild:
@@ -533,10 +539,13 @@ def _cached_object(cc: str, flags: list[str], includes: list[str], c_file: Path)
     obj = folder / (c_file.stem + ".o")
     if obj.is_file():
         return obj
-    folder.mkdir(parents=True, exist_ok=True)
-    shutil.copy(c_file, folder / c_file.name)
-    _run([cc, *flags, *includes, "-c", str(folder / c_file.name), "-o", str(obj) + ".tmp"])
-    os.replace(str(obj) + ".tmp", obj)
+    with build_lock(folder / ".lock"):
+        if obj.is_file():
+            return obj
+        shutil.copy(c_file, folder / c_file.name)
+        tmp = f"{obj}.{os.getpid()}.tmp"
+        _run([cc, *flags, *includes, "-c", str(folder / c_file.name), "-o", tmp])
+        os.replace(tmp, obj)
     return obj
 
 
