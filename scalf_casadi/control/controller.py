@@ -16,8 +16,8 @@ only logic outside them is "call ``mpc_step`` if ``due``".
 
 from __future__ import annotations
 
-import time
 import functools
+import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -775,7 +775,7 @@ trot-sideways): with 60 ms the merged gait left V-A's wrench c_x 0.64-1.1 cm off
 
 
 def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq,
-                     normal_W=None) -> dict:
+                     normal_W) -> dict:
     """The wrench estimator's tick inside ``controller_sense`` (issue 9; docs/theory.md recipe).
 
     ``tau_net`` (12,) N m: the measured torques with the legs' own dynamics removed (eq. 20).
@@ -789,7 +789,6 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq
         P["torque_offset_time"], M["t"] < 0.5 * P["dt"])
     F_B = contact_forces(S["q"], tau_corr)                                   # eq. 20
     R_WB = est.R_WB
-    e_z = ca.DM([0, 0, 1])
     # Ground forces of the stance feet in contact (a swing leg's, or a late stance leg's, J^-T tau
     # is its swing force, control/contact.py) and
     # the contact points (foot centre minus the foot radius along the ground normal), W axes.
@@ -804,9 +803,9 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq
     # Split guard: the event tests keep switch_guard, the learning its own (learn_guard).
     learn_off = ca.logic_and(gait.trotting, since < P["learn_guard"])
     stance_w = contact * (1 - learn_off)
-    # (issue 10: along the estimated ground normal ``normal_W`` (3,) W, if given)
-    n_W = e_z if normal_W is None else normal_W
-    r_W = ca.vertcat(*[R_WB @ est.p_BF[i, :].T - P["foot_radius"] * n_W for i in range(N_LEGS)])
+    # (issue 10: along the estimated ground normal ``normal_W`` (3,) W)
+    r_W = ca.vertcat(*[R_WB @ est.p_BF[i, :].T - P["foot_radius"] * normal_W
+                       for i in range(N_LEGS)])
     # Friction patterns (the friction-aware balance): eq. 20 of tanh(dq / v) and of dq (dq: the
     # selected joint velocities), for the feet in contact, W axes.
     P_c = contact_forces(S["q"], ca.tanh(dq / P["wrench_friction_velocity"]))
@@ -822,8 +821,7 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq
     # direction): a c_z error dz biases c_x by dz tan(slope) (0.56 cm for V-E's 60 kg, 0.125 m
     # high, on 15 deg); on flat ground nothing changes.
     W0 = WRENCH_MEMORY.unpack(M["wrench"])
-    m_pyl_prev = ca.if_else((W0["n_events"][0] + W0["n_events"][1]) < 0.5, 0,
-                            W0["m"] - W0["m_base"])
+    _, m_pyl_prev = _robot_and_payload(W0["m"], W0["m_base"], W0["n_events"])
     m_prev = ca.fmax(W0["m"], 1.0)
     c_z = ((m_prev - m_pyl_prev) * P["wrench_c_z"] + m_pyl_prev * P["wrench_payload_height"]) \
         / m_prev
@@ -834,11 +832,17 @@ def _wrench_estimate(M, P, S, tau_net, gait, contact, est, t, contact_forces, dq
     mem_next, out = build_wrench_function()(M["wrench"], inputs, params)
     o = WRENCH_OUTPUT.unpack(out)
     W = WRENCH_MEMORY.unpack(mem_next)
-    no_change = (W["n_events"][0] + W["n_events"][1]) < 0.5
-    # m_r: the mass before the first load/unload, refined by the filter since (m_base).
-    m_r = ca.if_else(no_change, o["m"], o["m_base"])
+    m_r, m_pyl = _robot_and_payload(o["m"], o["m_base"], W["n_events"])
     return dict(mem=mem_next, out=o, r_com=ca.vertcat(o["c"], c_z), m_r=m_r,
-                m_pyl=o["m"] - m_r, tau_model=tau_model, tau_offset=tau_offset)
+                m_pyl=m_pyl, tau_model=tau_model, tau_offset=tau_offset)
+
+
+def _robot_and_payload(m, m_base, n_events):
+    """(m_r, m_pyl) of the wrench estimator's total mass ``m`` (kg): m_r is the mass before the
+    first load/unload, refined by the filter since (``m_base``; ``m`` itself before any change,
+    counted in ``n_events`` [load, unload, impact]), and m_pyl = m - m_r."""
+    m_r = ca.if_else((n_events[0] + n_events[1]) < 0.5, m, m_base)
+    return m_r, m - m_r
 
 
 def _stance_of_pair(pair) -> list:

@@ -411,6 +411,13 @@ def _cross(a, b):
                       a[0] * b[1] - a[1] * b[0])
 
 
+def _cumulative_weight(age, horizon, dt):
+    """Update weight of a running mean that has learnt ``age`` s: ``dt / age`` (a cumulative
+    mean) until ``horizon`` s, then ``dt / horizon`` (a first-order average of that time
+    constant)."""
+    return dt / ca.fmax(ca.fmin(age, horizon), dt)
+
+
 def build_wrench_function() -> ca.Function:
     """``wrench_estimator(mem, inputs, params) -> (mem_next, out)`` (see the module doc).
 
@@ -539,8 +546,8 @@ def build_wrench_function() -> ca.Function:
     # ... and only once the current pattern's baseline has learnt for BASELINE_READY
     # baseline times (the first pair stances of the trot otherwise read a sensor offset as a
     # load: false loads at the trot start), REBASE_READY_S after a load/unload (re-baselined).
-    had_event = (M["n_events"][0] + M["n_events"][1]) > 0.5
-    ready_time = ca.if_else(had_event, REBASE_READY_S, BASELINE_READY * P["baseline_time"])
+    had_change = (M["n_events"][0] + M["n_events"][1]) > 0.5  # a load/unload before this tick
+    ready_time = ca.if_else(had_change, REBASE_READY_S, BASELINE_READY * P["baseline_time"])
     ready = ca.dot(pattern, M["base_age"]) >= ready_time
     armed = ca.logic_and(sigma_ok, ready)
     cusum_on = ca.logic_and(ca.logic_and(gate_t, armed),
@@ -619,7 +626,7 @@ def build_wrench_function() -> ca.Function:
     # restarts every pattern's age (the per-pair residual changes with the load).
     learn_b = ca.logic_and(learn_t, sigma_ok)
     age_next = M["base_age"] + pattern * learn_b * dt
-    w_base = dt / ca.fmax(ca.fmin(age_next, P["baseline_time"]), dt)
+    w_base = _cumulative_weight(age_next, P["baseline_time"], dt)
     e_base = M["e_base"] + pattern * (learn_b * w_base) * (e_z - M["e_base"])
     base_age = ca.if_else(confirm, ca.DM.zeros(3), age_next)
     # Running variance of e_z about its pattern's (updated) baseline, same samples, clipped like
@@ -628,7 +635,7 @@ def build_wrench_function() -> ca.Function:
     ez2 = ca.fmin((e_z - ca.dot(pattern, e_base)) ** 2,
                   VAR_CLIP * ca.fmax(var_z_prev, drift0 ** 2))
     var_z_age = M["var_z_age"] + learn_b * dt
-    w_z = dt / ca.fmax(ca.fmin(var_z_age, VAR_TIME_S), dt)
+    w_z = _cumulative_weight(var_z_age, VAR_TIME_S, dt)
     var_z = var_z_prev + (learn_b * w_z) * (ez2 - var_z_prev)
     e2 = ca.fmin(0.5 * ca.sumsqr(e_perp), VAR_CLIP * ca.fmax(var_f, var_e_prev))
     # It learns whenever the feet carry the trunk (also during an impact hold-off and the warm-up:
@@ -657,8 +664,7 @@ def build_wrench_function() -> ca.Function:
         ok_i = M["ref_t"][i] <= thr
         m_ref = ca.if_else(ok_i, M["ref_m"][i], m_ref)
         c_ref = ca.if_else(ok_i, M["ref_c"][2 * i:2 * i + 2], c_ref)
-    first_change = ca.logic_and(confirm, (M["n_events"][0] + M["n_events"][1]) < 0.5)
-    had_change = (M["n_events"][0] + M["n_events"][1]) > 0.5
+    first_change = ca.logic_and(confirm, 1 - had_change)
     col_b = ca.if_else(first_change, P3[:, 0], pb[0:3])
     var_b = ca.if_else(first_change, P3[0, 0], pb[3])
     b0 = ca.if_else(first_change, m_ref, M["m_base"])

@@ -45,6 +45,7 @@ import casadi as ca
 import numpy as np
 
 from scalf_casadi import conventions
+from scalf_casadi.rotations import skew
 
 if TYPE_CHECKING:
     from scalf_casadi.kinematics.robot import RobotDescription
@@ -157,16 +158,12 @@ def contact_forces_from_torques(robot: RobotDescription,
         robot: the robot description (numbers from the MJCF).
         damping: damped-least-squares lambda, m (>= 0; 0 gives the plain inverse).
     """
-    if not damping >= 0.0:
-        raise ValueError(f"damping must be >= 0, got {damping}")
+    at_point = contact_point_forces_from_torques(robot, damping)  # checks damping
     q = ca.SX.sym("q", conventions.N_JOINTS)
     tau = ca.SX.sym("tau", conventions.N_JOINTS)
-    _, J, _ = _leg_expressions(robot, q)
-    n = len(conventions.JOINTS_PER_LEG)
-    forces = [_dls_force(J[n * k:n * (k + 1), :], tau[n * k:n * (k + 1)], damping)
-              for k in range(conventions.N_LEGS)]
-    return ca.Function("contact_forces", [q, tau], [ca.vertcat(*forces)], ["q", "tau"],
-                       ["F_foot_B"])
+    # The force at the sphere centre: the contact-point form with d = 0 (J_c = J).
+    at_centre = at_point(q, tau, ca.DM.zeros(conventions.N_JOINTS))
+    return ca.Function("contact_forces", [q, tau], [at_centre], ["q", "tau"], ["F_foot_B"])
 
 
 def _dls_force(Jk: ca.SX, tau_k: ca.SX, damping: float) -> ca.SX:
@@ -209,10 +206,7 @@ def contact_point_forces_from_torques(robot: RobotDescription,
     forces = []
     for k in range(conventions.N_LEGS):
         rows = slice(n * k, n * (k + 1))
-        dk = d[rows]
-        skew = ca.vertcat(ca.horzcat(0, -dk[2], dk[1]), ca.horzcat(dk[2], 0, -dk[0]),
-                          ca.horzcat(-dk[1], dk[0], 0))
-        Jc = J[rows, :] - ca.mtimes(skew, Jw[rows, :])         # v_c = v_foot + w x d
+        Jc = J[rows, :] - ca.mtimes(skew(d[rows]), Jw[rows, :])     # v_c = v_foot + w x d
         forces.append(_dls_force(Jc, tau[rows], damping))
     return ca.Function("contact_point_forces", [q, tau, d], [ca.vertcat(*forces)],
                        ["q", "tau", "d_B"], ["F_contact_B"])
