@@ -41,6 +41,9 @@ from scalf_casadi.sim.metrics import nan_to_none
 TUNE_SEED = 4242
 """Seed of the tuning draws (CoMs and 0-150 kg payloads; the held-out draws use 20260815-17)."""
 N_TUNE = 10
+TUNE_SMALL_MASS_KG = (0.0, 20.0)
+"""The small-payload tuning draw (seed TUNE_SEED + 3): the 0-150 kg tuning draw has none below
+14.9 kg, where the detection floor is decided."""
 
 PLAN = plan(("ideal", "realistic"))
 
@@ -52,9 +55,12 @@ def _tune_runs(kind: str, seeds: list[int]) -> list[Experiment]:
                                      base=f"tune-com{k}-wrench", tags=("tuning",))
                  for k, c in enumerate(heldout_coms(TUNE_SEED, N_TUNE), start=1)]
     else:
-        draws = heldout_payloads(TUNE_SEED + 1, N_TUNE, HELDOUT_WIDE_MASS_KG)
-        cases = [dataclasses.replace(_ho_wrench_pyl(k, c, True), id=f"tune150-pyl{k}-wrench",
-                                     base=f"tune150-pyl{k}-wrench", tags=("tuning", "wrench"))
+        small = kind == "small"
+        draws = (heldout_payloads(TUNE_SEED + 3, N_TUNE, TUNE_SMALL_MASS_KG) if small else
+                 heldout_payloads(TUNE_SEED + 1, N_TUNE, HELDOUT_WIDE_MASS_KG))
+        name = "tunesmall" if small else "tune150"
+        cases = [dataclasses.replace(_ho_wrench_pyl(k, c, True), id=f"{name}-pyl{k}-wrench",
+                                     base=f"{name}-pyl{k}-wrench", tags=("tuning", "wrench"))
                  for k, c in enumerate(draws, start=1)]
     for c in cases:
         out += [c.in_column("realistic", s) for s in seeds]
@@ -87,6 +93,7 @@ GROUPS = {
                                      and e.column == "ideal"),
     "tune-com": lambda s: _tune_runs("com", s),
     "tune150": lambda s: _tune_runs("pyl", s),
+    "tune-small": lambda s: _tune_runs("small", s),
     "heldout-com": lambda s: _plan_runs(_seeded(lambda e: e.base.startswith("ho-com")
                                                 and e.method == "wrench"
                                                 and e.column == "realistic", s)),
@@ -175,7 +182,8 @@ def main(argv: list[str] | None = None) -> None:
         if name in GROUPS:
             exps += GROUPS[name](seeds)
         else:
-            tune = _tune_runs("com", seeds) + _tune_runs("pyl", seeds)
+            tune = (_tune_runs("com", seeds) + _tune_runs("pyl", seeds)
+                    + _tune_runs("small", seeds))
             sel = [e for e in (*PLAN, *tune) if name in (e.id, e.base)]
             if not sel:
                 sys.exit(f"{name}: neither a group ({', '.join(GROUPS)}) nor a run / case id")

@@ -58,7 +58,9 @@ Events, told apart from the force innovation e = y_f - h_f m rotated to W (:mod:
   when the mean over the first half of its hold exceeded ``VERTICAL_IMPACT_N`` (a
   shove); a smaller one is dropped without an event (noise or a step below ``detect_mass``:
   reporting those as impacts gave false events under realistic sensing).
-  The sums hold through a stance switch's event guard. The test is noise-scaled: drift and
+  The sums hold through a stance switch's event guard, or grow with the last innovation
+  before it beyond the drift and ``BRIDGE_SIGMAS`` running stds (the guard bridge: a load
+  building up when a switch falls is not delayed by the guard). The test is noise-scaled: drift and
   threshold grow by max(1, ``DRIFT_SIGMAS`` sigma_z / drift), sigma_z the running std of e_z
   about its pattern's baseline (sensed-force noise far above the noise model, Table 2's
   300-400 N, raises the drift instead of reading as loads). After a confirmed load/unload every
@@ -197,6 +199,9 @@ WRENCH_MEMORY = Layout("wrench_memory", [
     Field("ref_c", 12, "m", "CoM estimate [c_x, c_y] of each stage, stacked, B"),
     Field("ref_t", 6, "s", "controller time each stage was sampled (1e9: empty)"),
     Field("ref_left", 1, "s", "time to the next reference sample"),
+    # Guard bridge (issue 9, load latency; see GUARD_BRIDGE): the last tested innovation.
+    Field("e_hold", 1, "N", "the load/unload test's last innovation before a stance switch's "
+          "guard (the CUSUM carries it through the guard)"),
 ])
 """Everything the estimator remembers from one tick to the next."""
 
@@ -250,6 +255,11 @@ residual changes with the load, and the old baseline read it as the opposite eve
 0.6 s after a 110 kg load). 0.15 s (one stance) was not enough: the first stance after the load
 still carries the friction estimate's settling (82 kg, tuning draw 1, seed 4: a baseline 40 N
 off and a false load 1.2 s after the load at cusum_threshold 1.5 N s)."""
+BRIDGE_SIGMAS = 1.0
+"""Guard bridge: through a stance switch's event guard the CUSUM integrates the last innovation
+before the guard less this many running stds of the tested innovation beyond the drift (0: a
+single noisy sample, Table 2's 200 N per foot in V-C ideal, bridged into a false load at 2.0 s;
+chosen on V-C ideal and the tuning draws tune150 / tune-small, seeds 0-2)."""
 DRIFT_SIGMAS = 1.0
 """Noise-scaled vertical test: the CUSUM drift is at least this many running standard deviations
 of the tested innovation, and the threshold grows in proportion (realistic sensing: ~20 N
@@ -561,6 +571,21 @@ def build_wrench_function() -> ca.Function:
                          ca.logic_and(1 - in_impact, ca.fabs(suspect_prev) < 0.5))
     s_up = ca.if_else(pause, M["cusum"][0], s_up)
     s_dn = ca.if_else(pause, M["cusum"][1], s_dn)
+    # Guard bridge: through a stance switch's event guard (feet supported) the CUSUM carries on
+    # with the last tested innovation before the guard, less BRIDGE_SIGMAS running stds, instead
+    # of holding its sums: a load ramping in when a switch falls otherwise waited out the guard's
+    # 0.1 s (tuning draws 'tune150' and 'tune-small': 14-17 kg confirmed 0.37 s after the load,
+    # 0.28 s with the bridge). The suspicion it raises is still decided on the samples after
+    # the guard (early / late sums are gated). A held value within the margin adds nothing (the
+    # sums hold, as before), and a test that was off before the guard (not armed, e.g.
+    # re-baselining after a load) bridges nothing (e_hold = 0).
+    bridge = ca.logic_and(ca.logic_and(pause, ca.logic_and(support, warm)),
+                          U["event_guard"][0] > 0.5)
+    bridge_excess = ca.fabs(M["e_hold"]) - drift - BRIDGE_SIGMAS * ca.sqrt(var_z_prev)
+    bridged = ca.fmax(bridge_excess, 0) * dt          # the sums never fall in the guard (hold)
+    s_up = ca.if_else(ca.logic_and(bridge, M["e_hold"] > 0), s_up + bridged, s_up)
+    s_dn = ca.if_else(ca.logic_and(bridge, M["e_hold"] < 0), s_dn + bridged, s_dn)
+    e_hold = ca.if_else(cusum_on, e_test, ca.if_else(bridge, M["e_hold"], 0))
     here = ca.vertcat(m_prev, c_prev)
     snap_up = ca.if_else(s_up <= 0, here, M["snap"][0:3])
     snap_dn = ca.if_else(s_dn <= 0, here, M["snap"][3:6])
@@ -747,7 +772,8 @@ def build_wrench_function() -> ca.Function:
         m_old=m_old, c_old=c_old, n_events=n_events, t_events=t_events, k_f=k_f_new,
         P_mf=P_mf, phi_c=phi_c, phi_v=phi_v, mphi_c=mphi_c, mphi_v=mphi_v, m_base=m_base,
         P_b=P_b, base_age=base_age, var_e=var_e, var_z=var_z,
-        var_z_age=var_z_age, ref_m=ref_m, ref_c=ref_c, ref_t=ref_t, ref_left=ref_left))
+        var_z_age=var_z_age, ref_m=ref_m, ref_c=ref_c, ref_t=ref_t, ref_left=ref_left,
+        e_hold=e_hold))
     out = WRENCH_OUTPUT.pack_sx(dict(
         m=m_new, sigma_m=ca.sqrt(Pm + P["sigma_floor"][0] ** 2), c=c_new,
         sigma_c=ca.sqrt(ca.vertcat(Pc_vec[0], Pc_vec[2]) + P["sigma_floor"][1] ** 2),

@@ -4,7 +4,8 @@ synthetic rigid-body trot (``wrench_synth.simulate``) with the realistic preset'
 
 * re-baselining after a confirmed load: a per-pair residual that changes with the load (here a
   +-3 % gain error of each pair's force sensors) is not read as the opposite event;
-* the CUSUM holds its sums through a stance switch's guard (zero stance weights, event_guard 1);
+* the CUSUM holds its sums through a stance switch's guard (zero stance weights, event_guard 1),
+  and bridges a load that was building up when the guard began (the guard bridge);
 * the noise-scaled vertical test: sensed-force noise far above the noise model (Table 2's 400 N
   per foot) raises no load/unload event, and a load is still found under it.
 """
@@ -74,6 +75,20 @@ def test_cusum_keeps_its_sum_through_a_switch_guard():
     assert [e[0] for e in ev] == [EVENT_LOAD]
     assert abs(ev[0][2] - t0) <= 0.03
     assert ev[0][1] - t0 <= 0.3
+
+
+def test_guard_bridge_confirms_a_load_that_meets_a_guard_sooner():
+    """15 kg 30 ms and 30 kg 10 ms before a switch guard: confirmed <= 0.18 s after the step, the
+    onset within 10 ms of it (holding the sums through the guard instead: 0.234 and 0.215 s,
+    the guard's 0.1 s added to the test)."""
+    for mass, before in ((15.0, 0.03), (30.0, 0.01)):
+        t0 = 9 * HALF_PERIOD - before
+        seq = _guard(simulate(5.0, seed=82, loads=[Load(t0, mass, (0.0, 0.0, 0.0))]))
+        ev = _run(seq, **REALISTIC).events()
+        print(f"{mass:g} kg {1e3 * before:.0f} ms before a guard: events {ev}")
+        assert [e[0] for e in ev] == [EVENT_LOAD]
+        assert ev[0][1] - t0 <= 0.18
+        assert abs(ev[0][2] - t0) <= 0.01
 
 
 def test_sensed_force_noise_far_above_the_model_raises_no_load():
