@@ -75,12 +75,13 @@ class CompileOptions:
 
     Attributes:
         cc: C compiler (``$CC`` or ``gcc``).
-        opt_level: optimisation flag; -O2 is the default (the MPC's 1 MB of C takes ~10 s).
+        opt_level: optimisation flag; -O2 is the default (the MPC's 1 MB of C takes ~10 s), or
+            ``$SCALF_OPT`` when set and not empty (an empty one passed "" to the linker).
         extra_flags: more compiler flags.
     """
 
     cc: str = os.environ.get("CC", "gcc")
-    opt_level: str = os.environ.get("SCALF_OPT", "-O2")
+    opt_level: str = os.environ.get("SCALF_OPT") or "-O2"
     extra_flags: tuple[str, ...] = ()
 
     def flags(self) -> list[str]:
