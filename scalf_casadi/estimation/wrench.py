@@ -579,13 +579,16 @@ def build_wrench_function() -> ca.Function:
     # the guard (early / late sums are gated). A held value within the margin adds nothing (the
     # sums hold, as before), and a test that was off before the guard (not armed, e.g.
     # re-baselining after a load) bridges nothing (e_hold = 0).
-    bridge = ca.logic_and(ca.logic_and(pause, ca.logic_and(support, warm)),
-                          U["event_guard"][0] > 0.5)
+    # (Not the support gate: the switch transient itself drops the filtered support below
+    # min_support for part of the guard, which ended the bridge after 10-20 ms.)
+    in_guard = U["event_guard"][0] > 0.5
+    bridge = ca.logic_and(ca.logic_and(pause, warm), in_guard)
     bridge_excess = ca.fabs(M["e_hold"]) - drift - BRIDGE_SIGMAS * ca.sqrt(var_z_prev)
     bridged = ca.fmax(bridge_excess, 0) * dt          # the sums never fall in the guard (hold)
     s_up = ca.if_else(ca.logic_and(bridge, M["e_hold"] > 0), s_up + bridged, s_up)
     s_dn = ca.if_else(ca.logic_and(bridge, M["e_hold"] < 0), s_dn + bridged, s_dn)
-    e_hold = ca.if_else(cusum_on, e_test, ca.if_else(bridge, M["e_hold"], 0))
+    e_hold = ca.if_else(cusum_on, e_test, ca.if_else(ca.logic_and(in_guard, pause),
+                                                     M["e_hold"], 0))
     here = ca.vertcat(m_prev, c_prev)
     snap_up = ca.if_else(s_up <= 0, here, M["snap"][0:3])
     snap_dn = ca.if_else(s_dn <= 0, here, M["snap"][3:6])
