@@ -26,16 +26,16 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from wrench_subset import N_TUNE, TUNE_SEED, TUNE_SMALL_MASS_KG, _run  # noqa: E402
+from wrench_subset import _run, tune_small_draws  # noqa: E402
 
 from scalf_casadi.report import analysis as A  # noqa: E402
-from scalf_casadi.report.experiments import _ho_wrench_pyl, heldout_payloads  # noqa: E402
+from scalf_casadi.report.experiments import _ho_wrench_pyl  # noqa: E402
 
 MASSES_KG = (2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0, 30.0)
 
 
 def floor_runs(masses, n_positions: int, seeds) -> list:
-    draws = heldout_payloads(TUNE_SEED + 3, N_TUNE, TUNE_SMALL_MASS_KG)[:n_positions]
+    draws = tune_small_draws()[:n_positions]
     out = []
     for m in masses:
         for k, case in enumerate(draws, start=1):
@@ -74,16 +74,13 @@ def main(argv=None) -> None:
     print("| payload | detected | mass error, kg | mass error, % | position error, cm | "
           "load latency, s | false events |")
     print("|---|---|---|---|---|---|---|")
+    by_mass: dict[float, list[dict]] = {}
+    for e, r in zip(exps, results):
+        cfg = dataclasses.replace(e, overrides=(*e.overrides, *a.set)).config()
+        by_mass.setdefault(cfg.payload.mass, []).append(A.payload_case(r, cfg))
     for m in masses:
-        cases = []
-        false = 0
-        for e, r in zip(exps, results):
-            cfg = dataclasses.replace(e, overrides=(*e.overrides, *a.set)).config()
-            if cfg.payload.mass != m:
-                continue
-            pc = A.payload_case(r, cfg)
-            cases.append(pc)
-            false += int(pc.get("false_events") or 0)
+        cases = by_mass.get(m, [])
+        false = sum(int(c.get("false_events") or 0) for c in cases)
         det = [c for c in cases if c.get("detection_delay_s") is not None]
         print(f"| {m:g} kg | {len(det)}/{len(cases)} | "
               f"{_stat([c.get('error_kg') for c in det])} | "

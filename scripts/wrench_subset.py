@@ -48,6 +48,12 @@ TUNE_SMALL_MASS_KG = (0.0, 20.0)
 PLAN = plan(("ideal", "realistic"))
 
 
+def tune_small_draws() -> tuple[dict, ...]:
+    """The small-payload tuning draw: :data:`N_TUNE` cases {mass, position, com}, seed
+    TUNE_SEED + 3, masses in :data:`TUNE_SMALL_MASS_KG`."""
+    return heldout_payloads(TUNE_SEED + 3, N_TUNE, TUNE_SMALL_MASS_KG)
+
+
 def _tune_runs(kind: str, seeds: list[int]) -> list[Experiment]:
     out = []
     if kind == "com":
@@ -56,7 +62,7 @@ def _tune_runs(kind: str, seeds: list[int]) -> list[Experiment]:
                  for k, c in enumerate(heldout_coms(TUNE_SEED, N_TUNE), start=1)]
     else:
         small = kind == "small"
-        draws = (heldout_payloads(TUNE_SEED + 3, N_TUNE, TUNE_SMALL_MASS_KG) if small else
+        draws = (tune_small_draws() if small else
                  heldout_payloads(TUNE_SEED + 1, N_TUNE, HELDOUT_WIDE_MASS_KG))
         name = "tunesmall" if small else "tune150"
         cases = [dataclasses.replace(_ho_wrench_pyl(k, c, True), id=f"{name}-pyl{k}-wrench",

@@ -199,7 +199,7 @@ WRENCH_MEMORY = Layout("wrench_memory", [
     Field("ref_c", 12, "m", "CoM estimate [c_x, c_y] of each stage, stacked, B"),
     Field("ref_t", 6, "s", "controller time each stage was sampled (1e9: empty)"),
     Field("ref_left", 1, "s", "time to the next reference sample"),
-    # Guard bridge (issue 9, load latency; see GUARD_BRIDGE): the last tested innovation.
+    # Guard bridge (issue 9, load latency; see BRIDGE_SIGMAS): the last tested innovation.
     Field("e_hold", 1, "N", "the load/unload test's last innovation before a stance switch's "
           "guard (the CUSUM carries it through the guard)"),
 ])
@@ -587,8 +587,7 @@ def build_wrench_function() -> ca.Function:
     bridged = ca.fmax(bridge_excess, 0) * dt          # the sums never fall in the guard (hold)
     s_up = ca.if_else(ca.logic_and(bridge, M["e_hold"] > 0), s_up + bridged, s_up)
     s_dn = ca.if_else(ca.logic_and(bridge, M["e_hold"] < 0), s_dn + bridged, s_dn)
-    e_hold = ca.if_else(cusum_on, e_test, ca.if_else(ca.logic_and(in_guard, pause),
-                                                     M["e_hold"], 0))
+    e_hold = ca.if_else(cusum_on, e_test, ca.if_else(bridge, M["e_hold"], 0))
     here = ca.vertcat(m_prev, c_prev)
     snap_up = ca.if_else(s_up <= 0, here, M["snap"][0:3])
     snap_dn = ca.if_else(s_dn <= 0, here, M["snap"][3:6])

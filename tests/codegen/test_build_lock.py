@@ -49,9 +49,6 @@ def test_concurrent_builds_compile_once_and_all_load(tmp_path: Path):
 def test_an_empty_scalf_opt_means_the_default_level():
     """``SCALF_OPT=`` (set but empty) compiles at -O2: it used to pass "" to gcc, which the
     linker read as a file name ("cannot find : No such file or directory")."""
-    import os
-    import subprocess
-    import sys
     env = dict(os.environ, SCALF_OPT="")
     out = subprocess.run([sys.executable, "-c", "from scalf_casadi.codegen.build import "
                           "CompileOptions; print(CompileOptions().flags()[0])"],
