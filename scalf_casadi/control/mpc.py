@@ -85,6 +85,9 @@ STATUS_OK = 0
 STATUS_NOT_FINITE = 1
 STATUS_INFEASIBLE = 2
 STATUS_NOT_OPTIMAL = 3
+STATUS_BUDGET = 4
+"""The fast path's solve budget was reached: its forces are the unconstrained optimum projected
+onto the bounds and friction pyramids (feasible, not optimal; see :func:`fast_qp_budget`)."""
 
 #: Conic plugins ``MpcSolver`` can build, with their options.
 SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
@@ -103,8 +106,12 @@ DAQP's own test (primal_tol 1e-6 on normalised rows) is looser, so DAQP returns 
 point on every QP the fast path accepts."""
 FAST_QP_TEMPLATE = "fast_qp.c.in"
 """The fast path's C source, package data in ``scalf_casadi/control/templates/``."""
-FAST_QP_INCLUDES = ("daqp/api.h", "daqp/utils.h")
-"""Headers the fast path's C body needs in a generated file (DAQP, from the casadi wheel)."""
+FAST_QP_GI_TOL = 1e-12
+"""Largest violation of a bound or friction row, kN, the active-set method leaves (it adds a
+constraint violated by more; 1e-9 N, against the 1e-6 N the tests compare solvers to)."""
+FAST_QP_INCLUDES: tuple[str, ...] = ()
+"""Headers the fast path's C body needs in a generated file beyond CasADi's own: none (it is
+pure C99 and uses only <math.h>, which CasADi's generated C includes)."""
 
 
 def mpc_params_vector(mpc_cfg: MpcConfig, trunk_mass: float,
@@ -419,12 +426,53 @@ def _sparsity_c(sp: ca.Sparsity) -> str:
     return _c_array([sp.size1(), sp.size2(), *sp.colind(), *sp.row()])
 
 
-def fast_qp_source(h_sp: ca.Sparsity, a_sp: ca.Sparsity) -> str:
+def fast_qp_budget(n: int, m_a: int) -> int:
+    """The active-set solver's solve budget: additions plus removals of constraints.
+
+    ``n + m_A`` (140 at horizon 10): every constraint side could be added once, or every
+    variable fixed and released once (at most n constraints are active at a time, the
+    recorded and random QPs of ``scripts/qp_fallback_check.py`` need far fewer). Each iteration
+    costs O(n^2) (a Givens sweep over J), so the budget bounds the solve's time.
+    """
+    return n + m_a
+
+
+def _projection_tables(a_sp: ca.Sparsity) -> dict[str, str]:
+    """The budget fallback's tables: per row of A its tangential and normal nonzero (the normal
+    column is the one several rows share: a foot's F_z) and per column its normal column."""
+    n, ma = a_sp.size2(), a_sp.size1()
+    colind, row = a_sp.colind(), a_sp.row()
+    by_row: list[list[tuple[int, int]]] = [[] for _ in range(ma)]
+    for j in range(n):
+        for k in range(colind[j], colind[j + 1]):
+            by_row[row[k]].append((k, j))
+    uses = np.bincount([j for entries in by_row for _, j in entries], minlength=n)
+    t_nz, t_col, z_nz, z_col = [], [], [], []
+    normal_of = [-1] * n
+    for i, entries in enumerate(by_row):
+        if len(entries) != 2 or uses[entries[0][1]] == uses[entries[1][1]]:
+            raise ValueError(f"fast QP: row {i} of A is not one tangential and one normal "
+                             "variable (the budget fallback's friction-pyramid structure)")
+        (kt, jt), (kz, jz) = sorted(entries, key=lambda e: uses[e[1]])
+        if normal_of[jt] not in (-1, jz):
+            raise ValueError(f"fast QP: column {jt} of A is tangential to two normal columns")
+        normal_of[jt] = jz
+        t_nz.append(kt), t_col.append(jt), z_nz.append(kz), z_col.append(jz)
+    ptr = np.concatenate([[0], np.cumsum([len(e) for e in by_row])])
+    return {"PROJ_T": _c_array(t_nz), "PROJ_TC": _c_array(t_col), "PROJ_Z": _c_array(z_nz),
+            "PROJ_ZC": _c_array(z_col), "PROJ_OF": _c_array(normal_of),
+            "ROW_PTR": _c_array(ptr), "ROW_NZ": _c_array([k for e in by_row for k, _ in e]),
+            "ROW_COL": _c_array([j for e in by_row for _, j in e])}
+
+
+def fast_qp_source(h_sp: ca.Sparsity, a_sp: ca.Sparsity, max_iter: int | None = None) -> str:
     """The fast path's C source for these sparsity patterns (``templates/fast_qp.c.in``).
 
     Args:
         h_sp: sparsity of H, n x n (only its lower triangle is read).
-        a_sp: sparsity of A, m_A x n.
+        a_sp: sparsity of A, m_A x n (two nonzeros per row: a tangential force and its F_z).
+        max_iter: the active set's solve budget (default :func:`fast_qp_budget`; the tests
+            force a small one to exercise the fallback).
 
     Returns:
         The rendered C text (a CasADi external named :data:`FAST_QP_NAME`).
@@ -434,22 +482,27 @@ def fast_qp_source(h_sp: ca.Sparsity, a_sp: ca.Sparsity) -> str:
         raise ValueError(f"fast QP: H is {h_sp.size1()}x{n}, A is {ma}x{a_sp.size2()}")
     m = n + ma
     n_tri = n * (n + 1) // 2
-    n_l = (n + 1) * (n + 2) // 2  # DAQP's LDL' factor of the active rows
-    sz_w = n_tri + n + ma + n * ma + 5 * m + n + 5 * (n + 1) + 2 * n + n_l
+    budget = fast_qp_budget(n, ma) if max_iter is None else int(max_iter)
+    # w: R, x, A x, x0, J, R_a, d, z, r, u (n + 1), scale; iw: active list, states.
+    sz_w = n_tri + n + ma + n + 2 * n * n + 3 * n + (n + 1) + n
     lower = {(int(r), int(c)) for c in range(n) for r in h_sp.row()[h_sp.colind()[c]:
                                                                    h_sp.colind()[c + 1]]}
     h_lower_full = all((r, c) in lower for c in range(n) for r in range(c, n))
     subs = {
         "NAME": FAST_QP_NAME, "N": str(n), "MA": str(ma), "M": str(m), "N1": str(n + 1),
-        "N_TRI": str(n_tri), "N_MA": str(n * ma), "N_L": str(n_l),
+        "MA1": str(ma + 1), "N_TRI": str(n_tri), "N_SQ": str(n * n),
         "H_LOWER_FULL": str(int(h_lower_full)), "TOL": repr(float(FAST_QP_TOL)),
-        "SZ_W": str(sz_w), "SZ_IW": str(m + n + 1),
+        "GI_TOL": repr(float(FAST_QP_GI_TOL)), "MAX_ITER": str(budget),
+        "MAX_ITER_DOC": ("n + m_A, scalf_casadi.control.mpc.fast_qp_budget" if max_iter is None
+                         else "set when rendered"),
+        "SZ_W": str(sz_w), "SZ_IW": str(n + m),
         "H_SP": _sparsity_c(h_sp), "A_SP": _sparsity_c(a_sp),
         "N_ROWS": _c_array(range(n)), "MA_ROWS": _c_array(range(ma)),
         "M_ROWS": _c_array(range(m)),
         "H_COLIND": _c_array(h_sp.colind()), "H_ROW": _c_array(h_sp.row()),
         "H_NNZ": str(h_sp.nnz()), "A_COLIND": _c_array(a_sp.colind()),
         "A_ROW": _c_array(a_sp.row()), "A_NNZ": str(a_sp.nnz()),
+        **_projection_tables(a_sp),
     }
     text = resources.files("scalf_casadi.control").joinpath(
         "templates", FAST_QP_TEMPLATE).read_text()
@@ -461,17 +514,18 @@ def fast_qp_source(h_sp: ca.Sparsity, a_sp: ca.Sparsity) -> str:
 
 
 def fast_qp_function(h_sp: ca.Sparsity, a_sp: ca.Sparsity,
-                     compiler_options: dict[str, Any] | None = None) -> ca.Function:
+                     compiler_options: dict[str, Any] | None = None,
+                     max_iter: int | None = None) -> ca.Function:
     """The fast path as a CasADi external Function (QP in the solver's units, kN).
 
     ``scalf_fast_qp(h, g, a, lba, uba, lbx, ubx) -> (x, status, path, n_active, lam)``: h, a
-    with the patterns given, x [n]; status 0 solved, 1 non-finite, 2 infeasible, 3 not solved;
-    path 0 fast path, 1 DAQP; n_active the active constraints at the optimum; lam [n + m_A] the
-    multipliers of [bounds; rows] (CasADi's sign convention, 0 on the fast path) for
-    :func:`kkt_status`. CasADi's Importer compiles the
-    rendered source with the system C compiler for the virtual machine (DAQP linked from the
-    casadi wheel); code generation copies the C body instead (the generated file must include
-    :data:`FAST_QP_INCLUDES`).
+    with the patterns given, x [n]; status 0 solved, 1 non-finite, 2 infeasible, 3 not solved,
+    4 solve budget reached (x: the projected unconstrained optimum); path 0 fast path, 1 the
+    active set; n_active the active constraints at the optimum; lam [n + m_A] the multipliers of
+    [bounds; rows] (CasADi's sign convention, 0 on the fast path and the fallback) for
+    :func:`kkt_status`. CasADi's Importer compiles the rendered source with the system C
+    compiler for the virtual machine (pure C99 and libm); code generation copies the C body
+    instead. ``max_iter``: see :func:`fast_qp_source`.
 
     Raises:
         RuntimeError: no C compiler, or compiling failed.
@@ -479,14 +533,12 @@ def fast_qp_function(h_sp: ca.Sparsity, a_sp: ca.Sparsity,
     cc = os.environ.get("CC", "gcc")
     if shutil.which(cc) is None:
         raise RuntimeError(f"C compiler {cc!r} not found")
-    casadi_dir = Path(ca.__file__).resolve().parent
-    opts = {"compiler": cc, "cleanup": False,
-            "flags": ["-O2", "-fPIC", f"-I{casadi_dir / 'include'}"],
-            "linker_flags": [f"-L{casadi_dir}", "-l:libdaqpstat.a", "-lm"]}
+    opts = {"compiler": cc, "cleanup": False, "flags": ["-O2", "-fPIC"],
+            "linker_flags": ["-lm"]}
     opts.update(compiler_options or {})
     with tempfile.TemporaryDirectory(prefix="scalf_fast_qp-") as tmp:
         src = Path(tmp) / f"{FAST_QP_NAME}.c"
-        src.write_text(fast_qp_source(h_sp, a_sp))
+        src.write_text(fast_qp_source(h_sp, a_sp, max_iter))
         opts.setdefault("directory", tmp + os.sep)
         importer = ca.Importer(str(src), "shell", opts)
         return ca.external(FAST_QP_NAME, importer)
