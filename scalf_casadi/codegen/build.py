@@ -88,9 +88,18 @@ class CompileOptions:
         return [self.opt_level, "-fPIC", "-shared", "-fvisibility=default", *self.extra_flags]
 
 
-def solver_link_flags() -> list[str]:
-    """Include and link flags for the QP solver archives that ship in the casadi wheel."""
-    return [f"-I{CASADI_DIR / 'include'}", f"-L{CASADI_DIR}", "-l:libdaqpstat.a", "-lm"]
+DAQP_CONIC_INCLUDE = "#include <daqp/api.h>"
+"""How CasADi's generated C of its DAQP conic plugin includes DAQP (the reference solver of the
+benchmarks); the controller's own QP solver needs no library."""
+
+
+def solver_link_flags(c_text: str = "") -> list[str]:
+    """Include and link flags for generated C: libm; and DAQP from the casadi wheel (its
+    x86_64 archive ``libdaqpstat.a``) only for C that holds CasADi's DAQP conic (``c_text``
+    includes its header: the benchmark's reference rows), never for the controller."""
+    if DAQP_CONIC_INCLUDE in c_text:
+        return [f"-I{CASADI_DIR / 'include'}", f"-L{CASADI_DIR}", "-l:libdaqpstat.a", "-lm"]
+    return ["-lm"]
 
 
 def _uses_fast_qp(functions: list[ca.Function]) -> bool:
@@ -100,8 +109,9 @@ def _uses_fast_qp(functions: list[ca.Function]) -> bool:
 def generate_c(name: str, functions: list[ca.Function], out_dir: Path) -> tuple[Path, Path]:
     """Write ``name.c`` and ``name.h`` for ``functions`` into ``out_dir``.
 
-    The MPC's fast QP path is a CasADi external whose C body is copied into the file; its DAQP
-    headers (:data:`~scalf_casadi.control.mpc.FAST_QP_INCLUDES`) are added when it is present.
+    The MPC's fast QP path is a CasADi external whose C body is copied into the file; the
+    headers it needs (:data:`~scalf_casadi.control.mpc.FAST_QP_INCLUDES`: none, it is pure C99)
+    are added when it is present.
     """
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": True, "casadi_real": "double",
                                          "casadi_int": "long long int"})
@@ -118,7 +128,8 @@ def generate_c(name: str, functions: list[ca.Function], out_dir: Path) -> tuple[
 def _digest(c_text: str, opts: CompileOptions) -> str:
     h = hashlib.sha256()
     h.update(c_text.encode())
-    h.update(json.dumps([opts.cc, opts.flags(), solver_link_flags(), ca.__version__]).encode())
+    h.update(json.dumps([opts.cc, opts.flags(), solver_link_flags(c_text),
+                         ca.__version__]).encode())
     return h.hexdigest()[:16]
 
 
@@ -152,8 +163,9 @@ def build_library(name: str, functions: list[ca.Function],
             shutil.copy(c_file, folder / c_file.name)
             shutil.copy(h_file, folder / h_file.name)
             tmp_lib = f"{lib}.{os.getpid()}.tmp"
+            link = solver_link_flags(c_file.read_text())
             cmd = [opts.cc, *opts.flags(), str(folder / f"{name}.c"), "-o", tmp_lib,
-                   *solver_link_flags()]
+                   *link]
             proc = subprocess.run(cmd, capture_output=True, text=True)
             if proc.returncode != 0:
                 raise RuntimeError(f"compiling {name} failed:\n{' '.join(cmd)}\n"
@@ -162,7 +174,7 @@ def build_library(name: str, functions: list[ca.Function],
             tmp_manifest = folder / f"manifest.{os.getpid()}.tmp"
             tmp_manifest.write_text(json.dumps({
                 "name": name, "hash": digest, "functions": [f.name() for f in functions],
-                "compiler": [opts.cc, *opts.flags()], "link": solver_link_flags(),
+                "compiler": [opts.cc, *opts.flags()], "link": link,
                 "casadi": ca.__version__}, indent=2))
             os.replace(tmp_manifest, manifest)
     return lib

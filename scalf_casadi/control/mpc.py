@@ -34,15 +34,20 @@ returns newtons.
 
 Solvers (``MpcProblem.solver``):
 
-* ``fast`` (default): the exact fast path of ``templates/fast_qp.c.in``, a CasADi external
-  whose C body the code generator copies into the generated C. It factorises H once
-  (Cholesky, in DAQP's layout), takes the unconstrained optimum -H^-1 g and returns it when it
-  violates no bound and no friction row (tolerance :data:`FAST_QP_TOL`, in kN: 0, so what it
-  returns is feasible, hence the QP's optimum); otherwise it hands the factor to DAQP (R^-1 in
-  place, M = A R^-1 from A's two nonzeros per row) and runs DAQP's active-set iterations on a
-  workspace in the caller's work vector (no allocation). Its status is the solver's own (no
-  KKT check in the graph: :func:`kkt_status` on its multipliers is the check the tests and the
-  bench apply).
+* ``fast`` (default): the exact QP solver of ``templates/fast_qp.c.in``, a CasADi external
+  whose C body the code generator copies into the generated C (pure C99 and libm: it builds
+  with any C compiler, for any target). It factorises H once (Cholesky H = R'R), takes the
+  unconstrained optimum -H^-1 g and returns it when it violates no bound and no friction row
+  (tolerance :data:`FAST_QP_TOL`, in kN: 0, so what it returns is feasible, hence the QP's
+  optimum). Otherwise it continues from that very point with the dual active-set method of
+  Goldfarb and Idnani (1983): the unconstrained optimum is its dual-feasible start and R^-1 its
+  J; it adds the most violated constraint, drops one whose multiplier would turn negative, and
+  keeps J and the active rows' triangle by Givens rotations, on a workspace in the caller's
+  work vector (no allocation). A solve budget (:func:`fast_qp_budget` additions and removals)
+  bounds its time; past it the solver returns the unconstrained optimum projected onto the
+  bounds and friction pyramids with status :data:`STATUS_BUDGET`. Its status is the solver's
+  own (no KKT check in the graph: :func:`kkt_status` on its multipliers is the check the tests,
+  the bench and ``scripts/qp_fallback_check.py`` apply).
   Built with CasADi's Importer (the system C compiler, ``$CC`` or ``gcc``, about 1 s); without
   a compiler :meth:`MpcSolver.build` falls back to ``daqp`` with a warning.
 * ``daqp``, ``qpoases``: CasADi conic plugins (set up densely on every call), with the in-graph
@@ -95,7 +100,7 @@ SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
     "qpoases": {"error_on_fail": False, "printLevel": "none", "hessian_type": "posdef"},
 }
 FAST = "fast"
-"""Solver name of the fast path (unconstrained optimum, DAQP fallback); the default."""
+"""Solver name of the fast path (unconstrained optimum, then our dual active set); the default."""
 SOLVERS = (FAST, *SOLVER_OPTIONS)
 FAST_QP_NAME = "scalf_fast_qp"
 """Name of the fast path's CasADi external (and of its C function in the generated code)."""
@@ -103,7 +108,7 @@ FAST_QP_TOL = 0.0
 """Largest violation of a bound or friction row, kN, at which the unconstrained optimum is
 returned. 0: what the fast path returns is feasible (then it is the QP's optimum, exactly);
 DAQP's own test (primal_tol 1e-6 on normalised rows) is looser, so DAQP returns the same
-point on every QP the fast path accepts."""
+point on every QP the fast path accepts; otherwise the active set continues from it."""
 FAST_QP_TEMPLATE = "fast_qp.c.in"
 """The fast path's C source, package data in ``scalf_casadi/control/templates/``."""
 FAST_QP_GI_TOL = 1e-12
@@ -339,8 +344,9 @@ class MpcSolver:
             :func:`fast_qp_function`) or a CasADi conic.
         mpc_step: MX Function ``mpc_step(mpc_input, mpc_params) -> (u0[6], u_all[6l], status)``,
             forces in N, W axes; status 0 = solved, 1 = non-finite solution, 2 = primal
-            infeasible, 3 = not solved (fast path: H not positive definite or DAQP failed;
-            conics: KKT conditions not met).
+            infeasible, 3 = not solved (fast path: H not positive definite; conics: KKT
+            conditions not met), 4 = the fast path's solve budget reached (u: the projected
+            unconstrained optimum, feasible but not optimal; :data:`STATUS_BUDGET`).
     """
 
     def __init__(self, problem: MpcProblem, qp: ca.Function, conic: ca.Function,

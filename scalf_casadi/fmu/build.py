@@ -6,8 +6,8 @@ shared checks, ``model.h``), ``fmu/<name>/model.c`` (the model) and a generated 
 variable table (:mod:`scalf_casadi.fmu.variables`).
 
 * Controller (``scalf3_controller``): the three CasADi functions of the tick, generated to C by
-  :func:`scalf_casadi.codegen.build.generate_c` (the same C the Python loop runs), DAQP linked
-  statically from the casadi wheel; no Python at run time.
+  :func:`scalf_casadi.codegen.build.generate_c` (the same C the Python loop runs, its QP solver
+  included: no library but libm); no Python at run time.
 * Plant (``scalf3_plant``): MuJoCo (``libmujoco.so`` of the mujoco wheel, copied next to the
   binary, found through ``rpath=$ORIGIN``) with the MJCF scene under ``resources/``.
 
@@ -38,8 +38,8 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from scalf_casadi.codegen.build import (BUILD_DIR, CASADI_DIR, CompilerNotFound, build_lock,
-                                        generate_c, solver_link_flags)
+from scalf_casadi.codegen.build import (BUILD_DIR, CompilerNotFound, build_lock, generate_c,
+                                        solver_link_flags)
 from scalf_casadi.config import (MODEL_DIR, PAYLOAD_RAMP_S, ControllerConfig, PlantConfig,
                                  ScenarioConfig)
 from scalf_casadi.conventions import ACTUATOR_NAMES, FOOT_NAMES, JOINT_NAMES
@@ -210,10 +210,7 @@ def _controller_recipe(cfg: ControllerConfig, robot: RobotDescription | None = N
         config_extra="\n".join(lines),
         sources={f"{GENERATED_NAME}.c": code_c, f"{GENERATED_NAME}.h": code_h},
         cached_units=(f"{GENERATED_NAME}.c",),
-        include_dirs=(CASADI_DIR / "include",),
-        link=tuple(solver_link_flags()),
-        libraries_doc=(("daqpstat", "DAQP QP solver (MIT licence): the static library "
-                        "libdaqpstat.a and the headers daqp/*.h of the casadi wheel"),),
+        link=tuple(solver_link_flags(code_c)),
         versions={"casadi": ca.__version__})
 
 

@@ -591,7 +591,7 @@ def controller_table(params: np.ndarray, mpc_params: np.ndarray,
     return VariableTable(
         identifier=CONTROLLER_IDENTIFIER,
         description="Scalf-III convex-MPC trot controller (state estimation, gait, swing, MPC "
-                    "with DAQP, CoM and payload estimation) as CasADi-generated C",
+                    "with its own QP solver, CoM and payload estimation) as CasADi-generated C",
         blocks=(
             Block(CTRL_PARAMS, "parameter", params, ctrl_ranges),
             Block(MPC_PARAMS, "parameter", mpc_params, mpc_ranges),
