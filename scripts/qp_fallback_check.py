@@ -19,7 +19,8 @@ Prints, per QP set and over all: the number of QPs and of constrained ones (the 
 optimum violates a constraint: the active-set fallback runs), max |x - x_daqp| and
 |x - x_qpoases| in N (tolerance 1e-6 N), the KKT certificate of our answers
 (``control.mpc.kkt_status`` on the multipliers returned), QPs that hit the solve budget at the
-default and at smaller budgets; then the fallback's time: the median over the constrained QPs of
+default and at smaller budgets (columns @B), and what the budget fallback (the projection)
+would cost on the constrained QPs; then the fallback's time: the median over the constrained QPs of
 each solver's time (the minimum of ``--reps`` calls per QP, interleaved), all compiled C at -O2
 called through ctypes from the same loop (the same ~1 us call overhead on each):
 
@@ -45,7 +46,14 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from scalf_casadi.codegen.bench import FIXTURE_SOURCES, QpSet, QpSource, read_qp_sets, record_qp_set
+from scalf_casadi.codegen.bench import (
+    FIXTURE_SOURCES,
+    QpSet,
+    QpSource,
+    random_mpc_qps,
+    read_qp_sets,
+    record_qp_set,
+)
 from scalf_casadi.codegen.build import CASADI_DIR
 from scalf_casadi.config import REPO_ROOT, load_scenario
 from scalf_casadi.control.mpc import (
@@ -96,38 +104,6 @@ def recorded_qps(sets: dict[str, QpSet], sources: dict[str, QpSource]) -> dict[s
                          "uba": uba.full().ravel() / s, "lbx": lbx.full().ravel() / s,
                          "ubx": ubx.full().ravel() / s})
         out[name] = rows
-    return out
-
-
-def random_qps(count: int, h_sp: ca.Sparsity, a_sp: ca.Sparsity, mu: float, fz_max: float,
-               seed: int = 0) -> list[dict]:
-    """Random SPD H, the MPC's rows (+-F_x - mu F_z <= 0, +-F_y - mu F_z <= 0 per foot) and
-    0 <= F_z <= fz_max, with the unconstrained optimum outside the pyramid on some feet."""
-    rng = np.random.default_rng(seed)
-    n, ma = h_sp.size1(), a_sp.size1()
-    A = ca.DM(a_sp, 0)
-    row = 0
-    for c in range(0, n, 3):
-        for axis in (0, 1):
-            for sign in (1.0, -1.0):
-                A[row, c + axis], A[row, c + 2] = sign, -mu
-                row += 1
-    assert row == ma and A.sparsity() == a_sp
-    a_nz = np.array(A.nonzeros())
-    lbx = np.tile([-np.inf, -np.inf, 0.0], n // 3)
-    ubx = np.tile([np.inf, np.inf, fz_max], n // 3)
-    out = []
-    for _ in range(count):
-        q, _r = np.linalg.qr(rng.normal(size=(n, n)))
-        H = (q * 10.0 ** rng.uniform(-1, 2, size=n)) @ q.T
-        H = (H + H.T) / 2
-        fz = rng.uniform(-0.2, 1.3, size=n // 3) * fz_max
-        tang = rng.uniform(0.0, 2.0 * mu, size=(n // 3, 2)) * rng.choice([-1, 1], (n // 3, 2))
-        x_t = np.column_stack([tang * np.abs(fz)[:, None], fz]).ravel()
-        g = -H @ x_t
-        out.append({"h": np.array(ca.DM(ca.DM(H), h_sp).nonzeros()) if not h_sp.is_dense()
-                    else H.T.ravel(), "g": g, "a": a_nz, "lba": -np.inf * np.ones(ma),
-                    "uba": np.zeros(ma), "lbx": lbx, "ubx": ubx})
     return out
 
 
@@ -214,7 +190,7 @@ def build_solvers(h_sp, a_sp, tmp: Path, budgets: list[int]) -> dict[str, CFunct
     io_out = [n, 1, 1, 1, n + ma]
     daqp_link = [f"-I{CASADI_DIR / 'include'}", f"-L{CASADI_DIR}", "-l:libdaqpstat.a", "-lm"]
     out = {}
-    for b in [None, *budgets]:
+    for b in [None, 0, *budgets]:
         src = tmp / f"ours_{b}.c"
         src.write_text(fast_qp_source(h_sp, a_sp, b))
         out["ours" if b is None else f"ours@{b}"] = CFunction(
@@ -266,7 +242,7 @@ def main() -> None:
     h_sp, a_sp = qpf.sparsity_out("H"), qpf.sparsity_out("A")
     n, ma = h_sp.size1(), a_sp.size1()
     par = MPC_PARAMS.unpack(sets["trot-forward"].params)
-    groups["random"] = random_qps(args.random, h_sp, a_sp, float(par["mu"][0]),
+    groups["random"] = random_mpc_qps(args.random, h_sp, a_sp, float(par["mu"][0]),
                                   float(par["fz_max"][0]) / FORCE_SCALE)
 
     with tempfile.TemporaryDirectory(prefix="qp_fallback_check-") as tmp:
@@ -281,6 +257,8 @@ def main() -> None:
         print(head)
         t_ours, t_daqp, t_conic = [], [], []
         by_kind: dict[str, list[tuple[float, float]]] = {"recorded": [], "random": []}
+        lost = {"recorded": [], "random": []}  # the projection's share of the cost decrease
+        dev = {"recorded": [], "random": []}   # max |x_projected - x|, N
         worst = {"daqp": 0.0, "qpoases": 0.0}
         all_ok = True
         for name, qps in groups.items():
@@ -307,6 +285,12 @@ def main() -> None:
                     continue
                 n_con += 1
                 max_act = max(max_act, int(na[0]))
+                proj = solvers["ours@0"].call(solvers["ours@0"].bind(ins))[0]
+                H = ca.DM(h_sp, qp["h"]).full()
+                cost = lambda v: 0.5 * v @ H @ v + qp["g"] @ v  # noqa: E731
+                kind = "random" if name == "random" else "recorded"
+                lost[kind].append((cost(proj) - cost(x)) / (0.0 - cost(x)))
+                dev[kind].append(float(np.abs(proj - x).max()) * FORCE_SCALE)
                 for b in budgets:
                     f = solvers[f"ours@{b}"]
                     over[b] += int(f.call(f.bind(ins))[1][0]) == STATUS_BUDGET
@@ -345,6 +329,12 @@ def main() -> None:
             print(f"  {kind} constrained QPs ({len(tt)}): ours {np.median(tt[:, 0]):.1f} us, "
                   f"DAQP {np.median(tt[:, 1]):.1f} us, ratio "
                   f"{np.median(tt[:, 0]) / np.median(tt[:, 1]):.2f}")
+    for kind in lost:
+        if lost[kind]:
+            print(f"  budget fallback (projected unconstrained optimum) on the {kind} constrained "
+                  f"QPs: share of the optimal cost decrease (from F = 0) lost median "
+                  f"{np.median(lost[kind]):.3f}, max {np.max(lost[kind]):.3f}; max |F - F_opt| "
+                  f"median {np.median(dev[kind]):.0f} N, max {np.max(dev[kind]):.0f} N")
     ok = all_ok and max(worst.values()) <= TOL_N and ratio <= RATIO_TARGET
     print("PASS" if ok else "FAIL")
 

@@ -6,7 +6,7 @@ QP, with the garbage collector off:
 
 * ``fast path (C)``: ``mpc_step`` of the controller's compiled library through ctypes, the call
   the closed loop makes (QP construction and the fast path of ``control/mpc.py`` in C: the
-  unconstrained optimum, DAQP handed the factor when a constraint is violated);
+  unconstrained optimum, our dual active set continuing from it when a constraint is violated);
 * ``daqp (C)``: the same call on ``mpc_step`` built with CasADi's DAQP conic instead (the path
   before the fast path: dense set-up of DAQP and the in-graph KKT check on every call),
   compiled alone;
@@ -505,7 +505,7 @@ class FastPathStats:
     """What the fast path did on each QP of a set (evaluated on the numeric QP, kN).
 
     Attributes:
-        path: (n,) 0 unconstrained optimum returned, 1 DAQP fallback.
+        path: (n,) 0 unconstrained optimum returned, 1 the active-set fallback.
         n_active: (n,) active constraints at the optimum.
         status: (n,) the fast path's status (0 solved).
         max_violation: (n,) largest violation of a bound or friction row by the unconstrained
@@ -550,3 +550,53 @@ def fast_path_stats(problem: MpcProblem, qps: QpSet) -> FastPathStats:
                                                      ax - uba_]))))
     return FastPathStats(np.array(path), np.array(nact), np.array(status), np.array(viol),
                          np.array(kkt))
+
+
+def random_mpc_qps(count: int, h_sp: ca.Sparsity, a_sp: ca.Sparsity, mu: float, fz_max: float,
+                   seed: int = 0) -> list[dict[str, np.ndarray]]:
+    """Random feasible QPs of the MPC's shape, in the solver's units (kN).
+
+    H: random SPD (eigenvalues 10^U(-1, 2), random orthonormal eigenvectors); A: the MPC's
+    friction rows (+-F_x - mu F_z <= 0, +-F_y - mu F_z <= 0 per foot, in the order of
+    :meth:`MpcProblem.qp_function`), 0 <= F_z <= fz_max; g = -H x_t with a target x_t whose
+    F_z are U(-0.2, 1.3) fz_max and tangential forces U(0, 2 mu) |F_z| of random sign, so the
+    unconstrained optimum leaves the pyramids and the F_z bounds on some feet. Feasible:
+    F = 0 satisfies every constraint.
+
+    Args:
+        count: number of QPs.
+        h_sp, a_sp: the patterns of ``mpc_qp``'s H (n x n) and A (8 l x n).
+        mu: friction coefficient.
+        fz_max: F_z bound, kN.
+        seed: random seed.
+
+    Returns:
+        Per QP the nonzeros of h and a (CasADi's column-major order) and the vectors g, lba,
+        uba, lbx, ubx, keyed by the conic's input names.
+    """
+    rng = np.random.default_rng(seed)
+    n, ma = h_sp.size1(), a_sp.size1()
+    A = ca.DM(a_sp, 0)
+    row = 0
+    for c in range(0, n, 3):
+        for axis in (0, 1):
+            for sign in (1.0, -1.0):
+                A[row, c + axis], A[row, c + 2] = sign, -mu
+                row += 1
+    if row != ma or A.sparsity() != a_sp:
+        raise ValueError("random_mpc_qps: a_sp is not the MPC's friction-row pattern")
+    a_nz = np.array(A.nonzeros())
+    lbx = np.tile([-np.inf, -np.inf, 0.0], n // 3)
+    ubx = np.tile([np.inf, np.inf, fz_max], n // 3)
+    out = []
+    for _ in range(count):
+        q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+        H = (q * 10.0 ** rng.uniform(-1, 2, size=n)) @ q.T
+        H = (H + H.T) / 2
+        fz = rng.uniform(-0.2, 1.3, size=n // 3) * fz_max
+        tang = rng.uniform(0.0, 2.0 * mu, size=(n // 3, 2)) * rng.choice([-1, 1], (n // 3, 2))
+        x_t = np.column_stack([tang * np.abs(fz)[:, None], fz]).ravel()
+        out.append({"h": np.array(ca.project(ca.DM(H), h_sp).nonzeros()), "g": -H @ x_t,
+                    "a": a_nz, "lba": -np.inf * np.ones(ma), "uba": np.zeros(ma),
+                    "lbx": lbx, "ubx": ubx})
+    return out

@@ -364,7 +364,8 @@ class MpcSolver:
         Args:
             problem: the MPC description.
             solver_options: options of the conic plugin, replacing :data:`SOLVER_OPTIONS`
-                (``fast``: options of CasADi's shell compiler, see :func:`fast_qp_function`).
+                (``fast``: options of CasADi's shell compiler, see :func:`fast_qp_function`,
+                and ``max_iter``, the solve budget: default :func:`fast_qp_budget`).
 
         Returns:
             The built solver.
@@ -373,7 +374,9 @@ class MpcSolver:
         h_sp, a_sp = qp.sparsity_out("H"), qp.sparsity_out("A")
         if problem.solver == FAST:
             try:
-                conic = fast_qp_function(h_sp, a_sp, solver_options)
+                opts = dict(solver_options or {})
+                max_iter = opts.pop("max_iter", None)
+                conic = fast_qp_function(h_sp, a_sp, opts, max_iter=max_iter)
             except RuntimeError as e:  # no C compiler: the conic, same optimum within 1e-6 N
                 warnings.warn(f"MPC fast path not built ({str(e).splitlines()[0][:200]}); "
                               "solving with CasADi's DAQP conic instead", stacklevel=2)

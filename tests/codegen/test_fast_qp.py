@@ -1,5 +1,7 @@
-"""The MPC's exact QP fast path (issue 11): the same answer as DAQP and qpOASES, the fallback
-taken exactly when the unconstrained optimum violates a constraint, no allocation, one C source.
+"""The MPC's own exact QP solver (fast path + dual active set): the same answer as DAQP and
+qpOASES on recorded and random constrained QPs, the active set taken exactly when the
+unconstrained optimum violates a constraint, the solve budget's projected fallback, no
+allocation and no library, one C source.
 
 The recorded QPs are ``data/mpc_qps.txt`` (``scripts/record_qp_fixture.py``: trot-forward, turn,
 payload after the load, pendulum after the first impact; every payload / pendulum QP with an
@@ -19,8 +21,13 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from scalf_casadi.codegen.bench import FIXTURE_SOURCES, fast_path_stats, read_qp_sets
-from scalf_casadi.codegen.build import CASADI_DIR, generate_c
+from scalf_casadi.codegen.bench import (
+    FIXTURE_SOURCES,
+    fast_path_stats,
+    random_mpc_qps,
+    read_qp_sets,
+)
+from scalf_casadi.codegen.build import generate_c, solver_link_flags
 from scalf_casadi.config import load_scenario
 from scalf_casadi.control.mpc import (
     FAST,
@@ -28,12 +35,14 @@ from scalf_casadi.control.mpc import (
     FAST_QP_TOL,
     FORCE_SCALE,
     SOLVER_OPTIONS,
+    STATUS_BUDGET,
     STATUS_INFEASIBLE,
     STATUS_NOT_FINITE,
     STATUS_NOT_OPTIMAL,
     STATUS_OK,
     MpcProblem,
     MpcSolver,
+    fast_qp_budget,
     fast_qp_function,
     fast_qp_source,
     kkt_status,
@@ -41,7 +50,7 @@ from scalf_casadi.control.mpc import (
 
 FIXTURE = Path(__file__).parent / "data" / "mpc_qps.txt"
 TOL_N = 1e-6
-"""Issue 11: largest |U_fast - U_other| on every QP, N (forces ~1 kN)."""
+"""Largest |U_fast - U_other| on every QP, N (forces ~1 kN)."""
 BODY_START = f"/* {FAST_QP_NAME}: exact QP"
 BODY_END = "if (res[3]) res[3][0] = n_active;"
 
@@ -99,7 +108,7 @@ def test_the_fallback_is_taken_exactly_when_a_constraint_is_violated(qp_sets, na
     assert np.all(stats.n_active[stats.path == 0] == 0)
     assert np.all(stats.n_active[stats.path == 1] >= 1)
     assert np.all(stats.status == STATUS_OK)
-    # The KKT certificate the graph no longer computes: the answer and DAQP's multipliers.
+    # The KKT certificate the graph does not compute: the answer and its multipliers.
     assert np.all(stats.kkt == STATUS_OK)
 
 
@@ -186,6 +195,75 @@ def test_status_of_infeasible_indefinite_and_non_finite_qps():
 
 
 # --------------------------------------------------------------------------------------------
+# Random QPs of the MPC's shape (horizon 10: 60 forces, 80 rows), many active constraints
+
+
+@pytest.fixture(scope="module")
+def mpc_shape():
+    qp = MpcProblem(10, 0.04).qp_function()
+    return qp.sparsity_out("H"), qp.sparsity_out("A")
+
+
+@pytest.fixture(scope="module")
+def random_qps(mpc_shape):
+    return random_mpc_qps(12, *mpc_shape, mu=0.6, fz_max=4.0, seed=7)
+
+
+def _args(q, h_sp, a_sp):
+    return [ca.DM(h_sp, q["h"]), q["g"], ca.DM(a_sp, q["a"]), q["lba"], q["uba"], q["lbx"],
+            q["ubx"]]
+
+
+def test_random_constrained_qps_equal_daqp_and_qpoases(mpc_shape, random_qps):
+    h_sp, a_sp = mpc_shape
+    n = h_sp.size1()
+    fast = fast_qp_function(h_sp, a_sp)
+    conics = {p: ca.conic(p, p, {"h": h_sp, "a": a_sp}, SOLVER_OPTIONS[p])
+              for p in ("daqp", "qpoases")}
+    actives = []
+    for q in random_qps:
+        args = _args(q, h_sp, a_sp)
+        x, status, path, n_active, lam = fast(*args)
+        assert int(status) == STATUS_OK and int(path) == 1
+        assert int(kkt_status(*args, x, lam[n:], lam[:n])) == STATUS_OK
+        actives.append(int(n_active))
+        for name, conic in conics.items():
+            ref = conic(**dict(zip(("h", "g", "a", "lba", "uba", "lbx", "ubx"), args)))["x"]
+            err = float(ca.mmax(ca.fabs(x - ref))) * FORCE_SCALE
+            assert err <= TOL_N, f"{name}: {err:.3g} N"
+    assert min(actives) >= 10, actives  # degenerate, many-constraint active sets
+
+
+def _projection(q, h_sp, a_sp, mu):
+    """The budget fallback in numpy: -H^-1 g, F_z clamped, F_x and F_y scaled by one factor
+    into the pyramid |F_x|, |F_y| <= mu F_z."""
+    x = -np.linalg.solve(ca.DM(h_sp, q["h"]).full(), q["g"]).reshape(-1, 3)
+    x[:, 2] = np.clip(x[:, 2], q["lbx"][2::3], q["ubx"][2::3])
+    tang = np.abs(x[:, :2]).max(axis=1)
+    scale = np.where(tang > mu * x[:, 2], mu * x[:, 2] / np.maximum(tang, 1e-300), 1.0)
+    x[:, :2] *= scale[:, None]
+    return x.ravel()
+
+
+@pytest.mark.parametrize("max_iter", [0, 3])
+def test_the_solve_budget_returns_the_projected_unconstrained_optimum(mpc_shape, random_qps,
+                                                                       max_iter):
+    h_sp, a_sp = mpc_shape
+    assert f"max_iter = {fast_qp_budget(60, 80)};" in fast_qp_source(h_sp, a_sp)
+    fast = fast_qp_function(h_sp, a_sp, max_iter=max_iter)
+    for q in random_qps:
+        x, status, path, n_active, lam = fast(*_args(q, h_sp, a_sp))
+        assert int(status) == STATUS_BUDGET and int(path) == 1 and int(n_active) == 0
+        assert np.all(lam.full() == 0.0)
+        x = x.full().ravel()
+        f = x.reshape(-1, 3)
+        # In the cones and bounds (kN; 1e-12 kN = 1e-9 N for rounding).
+        assert np.all(f[:, 2] >= 0.0) and np.all(f[:, 2] <= 4.0)
+        assert np.all(np.abs(f[:, :2]) <= 0.6 * f[:, 2:] + 1e-12)
+        np.testing.assert_allclose(x, _projection(q, h_sp, a_sp, 0.6), rtol=0, atol=1e-12)
+
+
+# --------------------------------------------------------------------------------------------
 # No allocation; one source
 
 
@@ -202,30 +280,30 @@ def source() -> str:
     return fast_qp_source(qp.sparsity_out("H"), qp.sparsity_out("A"))
 
 
-def test_the_fast_path_allocates_nothing(source):
+def test_the_fast_path_allocates_nothing_and_calls_only_libm(source):
     body = "\n".join(_body(source))
     assert len(body) > 2000
     assert not re.search(r"\b(malloc|calloc|realloc|free|alloca)\s*\(", body)
-    called = set(re.findall(r"\b([A-Za-z_]\w*)\s*\(", body))
-    nm = shutil.which("nm")
-    if nm is None:
-        pytest.skip("nm (binutils) is needed to read the DAQP archive")
-    archive = subprocess.run([nm, str(CASADI_DIR / "libdaqpstat.a")], capture_output=True,
-                             text=True, check=True).stdout
-    defined, undefined, obj = {}, {}, None
-    for line in archive.splitlines():
-        if line.endswith(".o:"):
-            obj = line[:-2]
-        elif line.split()[-2:-1] == ["T"]:
-            defined[line.split()[-1]] = obj
-        elif line.split()[:1] == ["U"]:
-            undefined.setdefault(obj, set()).add(line.split()[-1])
-    daqp_calls = {f for f in called if f in defined}
-    assert {"daqp_ldp", "update_d", "normalize_M"} <= daqp_calls
-    for f in daqp_calls:
-        if f == "daqp_default_settings":  # api.c: assigns the default tolerances, no malloc
-            continue
-        assert "malloc" not in undefined.get(defined[f], set()), (f, defined[f])
+    code = re.sub(r"/\*.*?\*/", "", body, flags=re.S)  # without the comments
+    called = set(re.findall(r"\b([A-Za-z_]\w*)\s*\(", code))
+    assert called - {"if", "for", "while", "switch", "return", "sizeof"} == {"sqrt", "hypot"}
+    head = source[:source.index("/*CASADIEXTERNAL")]
+    assert re.findall(r"#include\s*<([^>]+)>", head) == ["math.h"]
+    assert "daqp" not in source.lower()
+
+
+def test_the_fast_path_builds_as_strict_c99(source):
+    """Pure C99 (no extension, no warning) with only libm: a cross compiler needs nothing else."""
+    cc = shutil.which("gcc")
+    if cc is None:
+        pytest.skip("gcc is needed")
+    with tempfile.TemporaryDirectory() as tmp:
+        src = Path(tmp) / "fast_qp.c"
+        src.write_text(source)
+        proc = subprocess.run([cc, "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror",
+                               "-Wno-unused-parameter", "-c", str(src), "-o",
+                               str(Path(tmp) / "fast_qp.o")], capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr[-3000:]
 
 
 def test_the_loop_codegen_and_fmu_compile_the_same_fast_path(source, controller, exported):
@@ -236,7 +314,8 @@ def test_the_loop_codegen_and_fmu_compile_the_same_fast_path(source, controller,
         c_file, _ = generate_c("scalf_controller", controller.functions, Path(tmp))
         loop_c = c_file.read_text()
     assert _body(loop_c) == body
-    assert "#include <daqp/api.h>" in loop_c and "#include <daqp/utils.h>" in loop_c
+    assert "daqp" not in loop_c.lower()
+    assert solver_link_flags(loop_c) == ["-lm"]
     assert _body((exported.folder / "scalf_mpc.c").read_text()) == body
 
     from scalf_casadi.fmu.build import GENERATED_NAME, _controller_recipe
