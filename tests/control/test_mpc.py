@@ -13,6 +13,7 @@ from numpy.testing import assert_allclose
 from scalf_casadi.config import MpcConfig
 from scalf_casadi.control.mpc import (
     FORCE_SCALE,
+    STATUS_BUDGET,
     STATUS_OK,
     MpcProblem,
     MpcSolver,
@@ -261,6 +262,24 @@ def test_status_reports_solver_failure():
     solver = MpcSolver.build(MpcProblem.from_config(CFG, solver="daqp"),
                              {"error_on_fail": False, "daqp": {"iter_limit": 3}})
     assert any(solver.solve(mi, PARAMS)[1] != STATUS_OK for mi in RANDOM_INPUTS[:5])
+
+
+def test_the_solve_budget_falls_back_to_forces_in_the_cones(daqp_solutions):
+    """Budget 0: every QP the fast path cannot accept ends with status 4 and the projected
+    unconstrained optimum, inside the friction pyramids and the F_z bounds (N); the others are
+    solved as with the default budget."""
+    solver = MpcSolver.build(MpcProblem.from_config(CFG), {"max_iter": 0})
+    budget = 0
+    for mi, (u_ref, s_ref) in zip(RANDOM_INPUTS, daqp_solutions):
+        u_all, status = solver.solve_all(mi, PARAMS)
+        assert s_ref == STATUS_OK and status in (STATUS_OK, STATUS_BUDGET)
+        f = u_all.reshape(-1, 3)
+        assert np.all(f[:, 2] >= 0.0) and np.all(f[:, 2] <= CFG.fz_max * (1 + 1e-12))
+        assert np.all(np.abs(f[:, :2]) <= MU * f[:, 2:] + 1e-9)
+        if status == STATUS_OK:
+            assert_allclose(u_all, u_ref, rtol=0, atol=U_TOL)
+        budget += status == STATUS_BUDGET
+    assert budget > 0, "the random inputs should exercise the friction constraints"
 
 
 # ------------------------------------------------------------------------------------------
