@@ -306,6 +306,87 @@ def test_the_fast_path_builds_as_strict_c99(source):
         assert proc.returncode == 0, proc.stderr[-3000:]
 
 
+CROSS_TARGETS = {  # compiler, its flags, the emulator
+    "aarch64": ("aarch64-linux-gnu-gcc", ["-static"],
+                ["qemu-aarch64", "-L", "/usr/aarch64-linux-gnu"]),
+    "armhf": ("arm-linux-gnueabihf-gcc", ["-static"],
+              ["qemu-arm", "-L", "/usr/arm-linux-gnueabihf"]),
+    "native-sanitizers": ("gcc", ["-fsanitize=address,undefined", "-fno-sanitize-recover=all"],
+                          []),
+}
+CROSS_MAIN = r"""
+#include <stdio.h>
+#include <stdlib.h>
+/* Reads QPs (hex floats: h, g, a, lba, uba, lbx, ubx per QP) from stdin, prints status and x. */
+int main(void) {
+  static double in[@IN@], out[@OUT@], w[@SZ_W@];
+  static casadi_int iw[@SZ_IW@];
+  const int sizes[7] = {@SIZES@};
+  int count, q, i, k;
+  if (scanf("%d", &count) != 1) return 1;
+  for (q = 0; q < count; ++q) {
+    const casadi_real* arg[7];
+    casadi_real* res[5];
+    double* v = in;
+    for (k = 0; k < 7; ++k) {
+      arg[k] = v;
+      for (i = 0; i < sizes[k]; ++i) {
+        char tok[64];
+        if (scanf("%63s", tok) != 1) return 1;
+        *v++ = strtod(tok, 0);
+      }
+    }
+    res[0] = out; res[1] = out + @N@; res[2] = out + @N@ + 1; res[3] = out + @N@ + 2;
+    res[4] = out + @N@ + 3;
+    scalf_fast_qp(arg, res, iw, w, 0);
+    printf("%d", (int)out[@N@]);
+    for (i = 0; i < @N@; ++i) printf(" %a", out[i]);
+    printf("\n");
+  }
+  return 0;
+}
+"""
+
+
+@pytest.mark.parametrize("target", list(CROSS_TARGETS))
+def test_the_solver_cross_builds_and_runs_clean(mpc_shape, random_qps, target):
+    """The constrained path built for ARM (no library: the QP solver alone) returns the native
+    answers under qemu-user, within the exactness tolerance (fused multiply-add may differ);
+    natively under AddressSanitizer and UBSan it runs clean."""
+    cc, flags, emu = CROSS_TARGETS[target]
+    if shutil.which(cc) is None or (emu and shutil.which(emu[0]) is None):
+        pytest.skip(f"{cc} / {emu[0]} missing: apt-get install -y gcc-aarch64-linux-gnu "
+                    "gcc-arm-linux-gnueabihf qemu-user")
+    h_sp, a_sp = mpc_shape
+    n, ma = h_sp.size1(), a_sp.size1()
+    source = fast_qp_source(h_sp, a_sp)
+    sizes = [h_sp.nnz(), n, a_sp.nnz(), ma, ma, n, n]
+    sz = {k: re.search(rf"\*sz_{k} = (\d+);", source).group(1) for k in ("w", "iw")}
+    main = (CROSS_MAIN.replace("@IN@", str(sum(sizes))).replace("@OUT@", str(2 * n + ma + 3))
+            .replace("@SZ_W@", sz["w"]).replace("@SZ_IW@", sz["iw"]).replace("@N@", str(n))
+            .replace("@SIZES@", ", ".join(map(str, sizes))))
+    keys = ("h", "g", "a", "lba", "uba", "lbx", "ubx")
+    text = f"{len(random_qps)}\n" + "\n".join(
+        " ".join(float(v).hex() for k in keys for v in q[k]) for q in random_qps) + "\n"
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "main.c").write_text(source + main)
+        exe = Path(tmp) / "main"
+        subprocess.run([cc, "-std=c99", "-O2", *flags, str(Path(tmp) / "main.c"), "-o",
+                        str(exe), "-lm"], check=True, capture_output=True, text=True)
+        run = subprocess.run([*emu, str(exe)], input=text, capture_output=True, text=True,
+                             check=True, timeout=120)
+    fast = fast_qp_function(h_sp, a_sp)
+    worst = 0.0
+    for q, line in zip(random_qps, run.stdout.splitlines(), strict=True):
+        status, *x = line.split()
+        native = fast(*_args(q, h_sp, a_sp))[0].full().ravel()
+        assert int(status) == STATUS_OK
+        worst = max(worst, np.abs(np.array([float.fromhex(v) for v in x]) - native).max())
+    print(f"{target}: {len(random_qps)} constrained QPs, max |x - x_native| = "
+          f"{worst * FORCE_SCALE:.3g} N")
+    assert worst * FORCE_SCALE <= TOL_N, f"{target}: {worst * FORCE_SCALE:.3g} N"
+
+
 def test_the_loop_codegen_and_fmu_compile_the_same_fast_path(source, controller, exported):
     """The body CasADi copies into the generated C is the template's, in the controller library
     (Python loop), in ``scalf codegen``'s folder and in the controller FMU's sources."""
