@@ -322,7 +322,8 @@ def main() -> None:
           f"calls each, -O2): ours {mo:.1f} us, DAQP (fast path + DAQP) {md:.1f} us, "
           f"CasADi's DAQP conic {mc:.1f} us; ours / DAQP = {ratio:.2f} (target <= "
           f"{RATIO_TARGET:g}), median of per-QP ratios "
-          f"{float(np.median(np.array(t_ours) / np.array(t_daqp))):.2f}")
+          f"{float(np.median(np.array(t_ours) / np.array(t_daqp))):.2f}; max ours "
+          f"{max(t_ours) / 1e3:.1f} us, DAQP {max(t_daqp) / 1e3:.1f} us")
     for kind, times in by_kind.items():
         if times:
             tt = np.array(times, dtype=float) / 1e3

@@ -439,9 +439,11 @@ def fast_qp_budget(n: int, m_a: int) -> int:
     """The active-set solver's solve budget: additions plus removals of constraints.
 
     ``n + m_A`` (140 at horizon 10): every constraint side could be added once, or every
-    variable fixed and released once (at most n constraints are active at a time, the
-    recorded and random QPs of ``scripts/qp_fallback_check.py`` need far fewer). Each iteration
-    costs O(n^2) (a Givens sweep over J), so the budget bounds the solve's time.
+    variable fixed and released once (at most n constraints are active at a time). Measured by
+    ``scripts/qp_fallback_check.py``: the recorded QPs (trot, payload, pendulum, pushes) need at
+    most 8, 1,000 random QPs of the MPC's shape with up to 43 active constraints at most 64.
+    Each iteration costs O(n^2) (a Givens sweep over J, one pass over A), so the budget bounds
+    the solve's time.
     """
     return n + m_a
 
@@ -502,7 +504,7 @@ def fast_qp_source(h_sp: ca.Sparsity, a_sp: ca.Sparsity, max_iter: int | None = 
         "MA1": str(ma + 1), "N_TRI": str(n_tri), "N_SQ": str(n * n),
         "H_LOWER_FULL": str(int(h_lower_full)), "TOL": repr(float(FAST_QP_TOL)),
         "GI_TOL": repr(float(FAST_QP_GI_TOL)), "MAX_ITER": str(budget),
-        "MAX_ITER_DOC": ("n + m_A, scalf_casadi.control.mpc.fast_qp_budget" if max_iter is None
+        "MAX_ITER_DOC": ("n + m_A: control.mpc.fast_qp_budget" if max_iter is None
                          else "set when rendered"),
         "SZ_W": str(sz_w), "SZ_IW": str(n + m),
         "H_SP": _sparsity_c(h_sp), "A_SP": _sparsity_c(a_sp),
