@@ -93,6 +93,13 @@ STATUS_NOT_OPTIMAL = 3
 STATUS_BUDGET = 4
 """The fast path's solve budget was reached: its forces are the unconstrained optimum projected
 onto the bounds and friction pyramids (feasible, not optimal; see :func:`fast_qp_budget`)."""
+APPLIED_STATUSES = (STATUS_OK, STATUS_BUDGET)
+"""Statuses whose forces the controller applies (``solved = +1``; with :data:`STATUS_BUDGET` the
+tick also raises its budget-fallback flag); any other status takes the static distribution
+(``solved = -1``). The projection keeps the plan's feedback: on the pendulum impact (16.5 s, two
+impacts) with the budget forced to 0, so that every constrained QP falls back, applying it kept
+the trot (max roll 1.72 deg, pitch 1.95 deg, against 1.72 / 1.92 solved exactly), while the
+static distribution in its place fell."""
 
 #: Conic plugins ``MpcSolver`` can build, with their options.
 SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
