@@ -192,6 +192,12 @@ def test_status_of_infeasible_indefinite_and_non_finite_qps():
     g = q["g"].copy()
     g[4] = np.nan
     assert status(g=g) == STATUS_NOT_FINITE
+    a = ca.DM(q["a"])
+    a[3, 2] = np.nan  # a friction coefficient
+    assert status(a=a) == STATUS_NOT_FINITE
+    ubx = q["ubx"].copy()
+    ubx[5] = np.nan
+    assert status(ubx=ubx) == STATUS_NOT_FINITE
 
 
 # --------------------------------------------------------------------------------------------
