@@ -96,10 +96,11 @@ onto the bounds and friction pyramids (feasible, not optimal; see :func:`fast_qp
 APPLIED_STATUSES = (STATUS_OK, STATUS_BUDGET)
 """Statuses whose forces the controller applies (``solved = +1``; with :data:`STATUS_BUDGET` the
 tick also raises its budget-fallback flag); any other status takes the static distribution
-(``solved = -1``). The projection keeps the plan's feedback: on the pendulum impact (16.5 s, two
-impacts) with the budget forced to 0, so that every constrained QP falls back, applying it kept
-the trot (max roll 1.72 deg, pitch 1.95 deg, against 1.72 / 1.92 solved exactly), while the
-static distribution in its place fell."""
+(``solved = -1``). The projection keeps the plan's feedback: on the pendulum scenario (16.5 s,
+two impacts) with the budget forced to 0, so that every constrained QP falls back (143 of 1,639
+solves), applying it kept the trot (max roll 1.72 deg, pitch 1.95 deg, against 1.72 / 1.92
+solved exactly; with a 100 kg bob 2.74 / 1.95 deg), while the static distribution in its place
+fell within 4 s, before the first impact."""
 
 #: Conic plugins ``MpcSolver`` can build, with their options.
 SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
