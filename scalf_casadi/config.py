@@ -309,7 +309,7 @@ def _check_disturbances(cfg: Any) -> None:
 
 
 # --------------------------------------------------------------------------------------------
-# Terrain (issue 10): the ground the plant builds (plant/terrain.py); the controller never reads
+# Terrain: the ground the plant builds (plant/terrain.py); the controller never reads
 # this section (it estimates the terrain from its stance feet, estimation/terrain.py).
 
 
@@ -382,9 +382,10 @@ class GaitConfig:
                               gt=0.0, le=0.3)
     stand_time: float = spec(0.5, "time standing on four feet before the trot starts, s",
                              ge=0.0, le=60.0)
-    contact_aware: bool = spec(True, "beyond the paper (issue 8): a scheduled stance leg gets "
-                               "MPC forces and leg-odometry weight only once its foot is sensed "
-                               "on the ground (leg kinematics); until then it keeps reaching "
+    contact_aware: bool = spec(True, "beyond the paper, contact-aware stance: a scheduled "
+                               "stance leg gets MPC forces and leg-odometry weight only once its "
+                               "foot is sensed on the ground (leg kinematics); until then it "
+                               "keeps reaching "
                                "down under swing control (control/contact.py); false: the clock")
     contact_clearance: float = spec(0.01, "contact-aware stance: clearance of the foot sphere "
                                     "above the estimated ground below which it is in contact, m",
@@ -392,7 +393,7 @@ class GaitConfig:
     contact_timeout: float = spec(0.1, "contact-aware stance: time after the scheduled touchdown "
                                   "when a foot not sensed down gets its forces anyway, s",
                                   ge=0.0, le=0.3)
-    strike_error: float = spec(0.6, "beyond the paper (issue 8): lateral velocity error "
+    strike_error: float = spec(0.6, "beyond the paper, push recovery: lateral velocity error "
                                "|v_y - v_d,y| (H) beyond which the trot clock jumps ahead so the "
                                "swing legs land sooner (control/gait.py; 10: off), m/s", gt=0.0,
                                le=10.0)
@@ -498,7 +499,7 @@ class ComEstimatorConfig:
                        "the stand: 'paper' (eq. 17-22 for the CoM, eq. 23-24 with payload_id.* "
                        "for the mass; the Sec. V scenarios set it) or 'wrench' (the trunk's "
                        "Newton-Euler balance with a covariance and load/unload/impact events, "
-                       "estimation/wrench.py, controller.wrench.*; issue 9; the default: better "
+                       "estimation/wrench.py, controller.wrench.*; the default: better "
                        "on the held-out cases under realistic sensing, docs/wrench-evaluation.md)"
                        ". Both run every tick; this selects which one the controller uses",
                        choices=("paper", "wrench"))
@@ -522,7 +523,7 @@ class PayloadIdConfig:
                               le=60.0)
     stand_window: float = spec(0.3, "end of the four-foot stand over which m_r is measured, s",
                                gt=0.0, le=60.0)
-    # Sampling trigger of eq. 24 (issue 8): the paper samples "once the robot has already
+    # Sampling trigger of eq. 24 (realistic sensing): the paper samples "once the robot has already
     # adapted"; a fixed settle_time starts too early when the CoM estimate moves far.
     start: str = spec("timer", "when the n samples start after a detection: 'timer' (after "
                       "settle_time) or 'settled' (after settle_time, once the CoM estimate has "
@@ -543,7 +544,7 @@ class PayloadIdConfig:
 
 @dataclass(frozen=True)
 class WrenchConfig:
-    """The wrench estimator (``controller.com.method = "wrench"``, estimation/wrench.py; issue 9).
+    """The wrench estimator (``controller.com.method = "wrench"``, estimation/wrench.py).
 
     Mass m and CoM [c_x, c_y] (frame B, from the trunk centre) from the trunk's force and moment
     balance with the measured ground forces (eq. 20, legs' dynamics removed), the accelerometer
@@ -627,7 +628,7 @@ class WrenchConfig:
         ge=0.0, le=1000.0)
     friction_velocity: float = spec(0.05, "friction-aware balance: velocity scale of the "
                                     "Coulomb pattern tanh(dq / v), rad/s", gt=0.0, le=10.0)
-    payload_height: float = spec(0.125, "slopes (issue 10): assumed CoM height of an identified "
+    payload_height: float = spec(0.125, "slopes: assumed CoM height of an identified "
                                  "payload above the trunk centre, frame B, m (Scalf-III's cabin "
                                  "floor, the trunk's top face): the balance's c_z becomes "
                                  "(m_r c_z + m_pyl payload_height) / m, since on inclined ground "
@@ -646,7 +647,7 @@ class SafetyConfig:
 
 @dataclass(frozen=True)
 class ControllerTerrainConfig:
-    """Terrain estimation from the stance feet and its use (issue 10, estimation/terrain.py)."""
+    """Terrain estimation from the stance feet and its use (estimation/terrain.py)."""
 
     estimate: bool = spec(True, "estimate the ground plane from the recent stance-foot contact "
                           "points and use it: G(alpha, beta) of eq. 1 and the MPC in the terrain "
@@ -708,7 +709,7 @@ class ControllerConfig:
 
 @dataclass(frozen=True)
 class FaultInjectionConfig:
-    """Faults injected on purpose (issue 5); times in s of simulated time, negative = never."""
+    """Faults injected on purpose (robustness); times in s of simulated time, negative = never."""
 
     nan_burst_start: float = spec(-1.0, "start of a burst of NaN in every sensor, s", ge=-1.0)
     nan_burst_duration: float = spec(0.02, "length of the NaN burst, s", ge=0.0, le=10.0)

@@ -1,4 +1,4 @@
-"""Actuator-lag sweep (issue 8, "What it must show"): how much torque lag the trot tolerates.
+"""Actuator-lag sweep (realistic sensing and actuation): how much torque lag the trot tolerates.
 
 Runs ``trot-in-place``, ``trot-forward`` (0.5 m/s) and ``com-offset`` (Sec. V-A) for each
 actuator time constant (``plant.actuators.time_constant``, default 0, 5, ..., 30 ms) with a
@@ -8,7 +8,7 @@ delay win), on 2 worker processes. Prints a table, writes ``sweep.csv`` and ``sw
 ``--out``, and names the largest lag at which all three still walk.
 
 "Walks": no fall, roll and pitch rms (truth, after 1 s) < 1.5 deg, and for ``trot-forward`` the
-mean forward velocity (after 2 s) within 15 % of the command (the criteria of issue 8, part 2).
+mean forward velocity (after 2 s) within 15 % of the command (the walking criteria).
 
     PYTHONPATH=$PWD python scripts/actuator_lag_sweep.py --out results/lag-sweep
 """

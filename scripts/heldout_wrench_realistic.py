@@ -1,6 +1,6 @@
 """The held-out CoMs and payloads of ``scalf reproduce`` under ``plant.realism = "realistic"``,
 seed 0, with the paper's estimator (our tuned defaults) against ``controller.com.method =
-"wrench"`` (issue 9): one line per run (fell, CoM error, convergence at the paper's band, sigma,
+"wrench"``: one line per run (fell, CoM error, convergence at the paper's band, sigma,
 payload error and position error, events and false events).
 
     PYTHONPATH=$PWD python scripts/heldout_wrench_realistic.py

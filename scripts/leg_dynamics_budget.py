@@ -1,4 +1,4 @@
-"""How large are the terms the controller's leg dynamics neglects (prototype, issue 8)?
+"""How large are the terms the controller's leg dynamics neglects (prototype)?
 
 Runs a scenario in closed loop and, at every tick, evaluates ``leg_dynamics`` at the sensor
 frame's state with the joint and trunk angular accelerations of that same MuJoCo step (qacc)

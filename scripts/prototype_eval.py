@@ -1,4 +1,4 @@
-"""Closed-loop figures of robot.variant = "prototype" (issue 8), with and without leg dynamics.
+"""Closed-loop figures of robot.variant = "prototype", with and without leg dynamics.
 
 Usage: ``PYTHONPATH=$PWD python scripts/prototype_eval.py [CASE ...] [--set KEY=VALUE ...]``
 prints one line per case: fall, roll / pitch rms (deg), mean velocity against the command, CoM

@@ -1,4 +1,4 @@
-"""Issue 10's measurements on inclined ground; writes docs/figures/terrain-payload.png and
+"""Measurements on inclined ground; writes docs/figures/terrain-payload.png and
 prints the tables of docs/terrain.md (and their JSON to results/terrain/summary.json).
 
 1. The paper's motivation: 80 kg loaded on the 15 deg slope (scenario ``slope-payload``) with

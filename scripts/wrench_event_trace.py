@@ -1,4 +1,4 @@
-"""Trace of the wrench estimator's event test in one run (issue 9 diagnosis).
+"""Trace of the wrench estimator's event test in one run (diagnosis).
 
 Usage: PYTHONPATH=$PWD python scripts/wrench_event_trace.py RUN_ID [--set K=V ...] [--out F.npz]
 

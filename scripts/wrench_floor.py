@@ -10,7 +10,7 @@ first ``--positions`` payload positions and trunk CoMs of the small-payload tuni
 (``scripts/wrench_subset.py`` group ``tune-small``, seed TUNE_SEED + 3: tuning positions, not
 held-out ones), realistic column, on every seed. Printed per mass: how often the load was
 detected, the mass error (kg and %), the payload position error, the load latency, each as
-median (worst), and the false events. It characterises where issue 9's criteria (mass <= 3 %,
+median (worst), and the false events. It characterises where the wrench criteria (mass <= 3 %,
 position <= 3 cm, load <= 0.3 s) hold: our own figure, not a judged check.
 """
 

@@ -1,4 +1,4 @@
-"""Closed-loop figures of controller.com.method = paper | wrench (issue 9; the lead's brief).
+"""Closed-loop figures of controller.com.method = paper | wrench, side by side.
 
 Usage: PYTHONPATH=$PWD python scripts/wrench_loop_eval.py [tuning|judged|all]
 

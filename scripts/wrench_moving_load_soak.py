@@ -1,4 +1,4 @@
-"""Issue 9's 10-minute trot with the moving load: zero false events (wrench estimator).
+"""The 10-minute trot with the moving load: zero false events (wrench estimator).
 
 The V-D scenario (``moving-load``: a 50 kg load driven over the trunk, trotting at 0.2 m/s)
 under ``plant.realism = "realistic"`` with ``controller.com.method = "wrench"``, the waypoints

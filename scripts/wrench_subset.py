@@ -1,4 +1,4 @@
-"""Issue 9's figures of the wrench estimator on a subset of the report's runs (no full report).
+"""The wrench estimator's own criteria on a subset of the report's runs (no full report).
 
 Usage (from the worktree root; ``SCALF_OPT=-O1`` while developing)::
 
@@ -8,7 +8,7 @@ Usage (from the worktree root; ``SCALF_OPT=-O1`` while developing)::
 SET is a named group of runs (:data:`GROUPS`), a run id of the report's plan
 (``vew-c2-m20.realistic.s0``) or a case id (``va-wrench``, every column and seed of the plan).
 Every run gets the ``--set`` overrides on top of its own. The runs go through the report's own
-machinery (:func:`~scalf_casadi.report.reproduce.run_experiment`, then the issue-9 checks of
+machinery (:func:`~scalf_casadi.report.reproduce.run_experiment`, then the wrench checks of
 :mod:`~scalf_casadi.report.analysis`), one process per job; the kind (d) checks and a line per
 run are printed, and ``--out`` keeps the results (JSON).
 
@@ -143,7 +143,7 @@ def _line(e: Experiment, r: dict, cfg) -> str:
 
 
 def summarize(exps: list[Experiment], results: dict[str, dict], extra: list[str]) -> None:
-    """Print a line per run and issue 9's (d) checks per group of runs."""
+    """Print a line per run and the wrench criteria's (d) checks per group of runs."""
     cfgs = {e.id: dataclasses.replace(e, overrides=(*e.overrides, *extra)).config()
             for e in exps}
     for e in exps:

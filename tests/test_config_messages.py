@@ -1,6 +1,6 @@
 """The config errors keep their words: one line naming the dotted key, the value and what is
 allowed (for an unknown key: the keys of its table). The expected texts are those of the
-hand-written validator that pydantic replaced (issue 11), compared message by message."""
+hand-written validator that pydantic replaced, compared message by message."""
 
 from __future__ import annotations
 

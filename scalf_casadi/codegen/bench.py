@@ -1,4 +1,4 @@
-"""The generated C MPC step against other QP solvers, on the same recorded QPs (issues 4, 11).
+"""The generated C MPC step against other QP solvers, on the same recorded QPs.
 
 Every solver gets the same condensed QPs (``MpcProblem.qp_function`` at the recorded
 ``mpc_input``s) and answers with the whole force sequence U (6 l forces, N). Timed, one call per
@@ -55,15 +55,15 @@ from scalf_casadi.control.mpc import (
 from scalf_casadi.model.state import MPC_INPUT, MPC_PARAMS
 
 MEDIAN_REQUIREMENT_US = 150.0
-"""Issue 4: median of the generated C MPC step at horizon 10, us."""
+"""The requirement on the median of the generated C MPC step at horizon 10, us."""
 MEDIAN_GOAL_US = 50.0
 """The project's goal for the generated C MPC step, us."""
 SPEEDUP_GOAL = 10.0
 """The project's goal: generated C this many times faster than qpOASES through CasADi."""
-#: Issue 11: the fast path's median speed-up over qpOASES (CasADi), per QP set.
+#: The QP fast path's required median speed-up over qpOASES (CasADi), per QP set.
 SPEEDUP_REQUIRED = {"trot": 5.0, "pendulum": 2.0}
 EXACT_TOL_N = 1e-6
-"""Issue 11: largest |U - U_daqp| of the fast path, N."""
+"""The QP fast path's exactness: largest allowed |U - U_daqp|, N."""
 FAST = "fast path (C)"
 """The row of the closed loop's generated C (the fast path)."""
 DAQP_C = "daqp (C)"

@@ -72,7 +72,7 @@ def trot_phase_function() -> ca.Function:
 
 def strike_shift(shift_prev, trotting, t_switch, t_swing, v_err_y, threshold, swing_min,
                  remaining) -> ca.SX:
-    """Phase shift of the trot clock after a lateral strike (beyond the paper; issue 8), s.
+    """Phase shift of the trot clock after a lateral strike (beyond the paper: push recovery), s.
 
     The schedule runs on ``t + shift``. When the lateral velocity error |v_y - v_d,y| (H, m/s)
     passes ``threshold`` while the swing pair has swung at least ``swing_min`` (s) and more than

@@ -50,7 +50,7 @@ PLANT_PARAMS = Layout("plant_params", [
     Field("trunk_mass", 1, "kg", "trunk mass"),
     Field("friction", 1, "1", "foot-floor sliding friction coefficient"),
     Field("timestep", 1, "s", "physics step (doStep takes whole multiples of it)"),
-    # Issue 12: the scenario's seed and whose CoM the truth output is
+    # The scenario's seed and whose CoM the truth output is
     Field("seed", 1, "", "seed of the plant's random draws (sensor noise and biases)"),
     Field("legs_in_com_truth", 1, "", "1: truth_extra.com is the whole robot's CoM (the "
           "prototype), 0: trunk + payload + moving load"),
@@ -162,16 +162,16 @@ CTRL_RANGES: dict[str, Range] = {
     "detect_mass": (1e-3, 1000.0), "settle_time": (0.0, 60.0), "stand_window": (1e-3, 60.0),
     "pyl_method": (0.0, 1.0), "safe_tilt": (1e-3, 3.1416), "safe_damping": _POS,
     "lead_lag": (0.0, 0.2), "lead_target": (1e-4, 0.2),
-    # leg dynamics (robot.variant = "prototype", issue 8)
+    # leg dynamics (robot.variant = "prototype")
     "leg_dynamics": (0.0, 1.0),
-    # Issue 8, controller-side sensing (the config's bounds):
+    # Controller-side sensing for realistic sensors (the config's bounds):
     "attitude_filter": (0.0, 1.0), "attitude_gain": (1e-6, 100.0),
     "joint_velocity_difference": (0.0, 1.0), "joint_velocity_cutoff": (1e-6, 500.0),
-    # Eq. 24 'settled' sampling trigger (issue 8, evaluation).
+    # Eq. 24 'settled' sampling trigger.
     "pyl_start": (0.0, 1.0), "settled_stances": (1.0, 1000.0), "settled_change": (1e-6, 0.1),
     "settle_timeout": (0.0, 600.0),
     "k_cp": (0.0, 5.0), "cp_dead_zone": (0.0, 5.0),
-    # Issue 9, wrench estimator (controller.com.method, controller.wrench.*; the config's bounds)
+    # Wrench estimator (controller.com.method, controller.wrench.*; the config's bounds)
     "com_method": (0.0, 1.0), "wrench_inertia": (1e-3, None),
     "wrench_r_imu": (-1.0, 1.0), "wrench_c_z": (-0.3, 0.3), "wrench_filter_tau": (1e-6, 1.0),
     "wrench_sigma_force": (1e-6, 1e5), "wrench_sigma_moment": (1e-6, 1e5),
@@ -182,24 +182,24 @@ CTRL_RANGES: dict[str, Range] = {
     "wrench_impact_chi2": (1e-6, 1e8), "wrench_impact_holdoff": (0.0, 10.0),
     "wrench_load_sigma_mass": (0.0, 1000.0), "wrench_load_sigma_com": (0.0, 1.0),
     "wrench_com_limit": (1e-6, 1.0), "wrench_sigma_floor": (0.0, 100.0),
-    # Issue 9 follow-up: friction-aware balance of the wrench estimator
+    # Friction-aware balance of the wrench estimator
     "wrench_sigma_friction": (0.0, 1000.0), "wrench_friction_velocity": (1e-4, 10.0),
     "torque_offset_time": (0.0, 1000.0), "actuator_lag": (0.0, 0.2),
-    # Issue 8, contact-aware stance (controller.gait.contact_*; the config's bounds)
+    # Contact-aware stance (controller.gait.contact_*; the config's bounds)
     "contact_aware": (0.0, 1.0), "contact_clearance": (1e-6, 0.2), "contact_timeout": (0.0, 0.3),
     "strike_error": (1e-6, 10.0), "strike_swing_min": (0.0, 0.5), "strike_remaining": (1e-6, 0.5),
     # Velocity integral of the foothold (controller.swing.k_i, i_limit, i_error_max)
     "k_i": (0.0, 5.0), "i_limit": (0.0, 0.2), "i_error_max": (1e-6, 2.0),
-    # Issue 10, robots: the wrench estimator's switch guard (controller.wrench.switch_guard)
+    # Other robots: the wrench estimator's switch guard (controller.wrench.switch_guard)
     "switch_guard": (0.0, 0.5),
-    # Terrain (issue 10, controller.terrain.*)
+    # Terrain (controller.terrain.*)
     "terrain_estimate": (0.0, 1.0), "terrain_tau": (1e-3, 5.0), "follow_pitch": (0.0, 1.0),
     "follow_roll": (0.0, 1.0), "contact_speed": (0.0, 1.0), "contact_reach": (1e-6, 0.3),
     # Split switch guard, heavy legs (controller.wrench.heavy_legs)
     "learn_guard": (0.0, 0.5),
     # Legs' joint accelerations in tau_leg (controller.wrench.leg_acceleration, ddq_cutoff_hz)
     "leg_acceleration": (0.0, 1.0), "ddq_cutoff": (0.1, 500.0),
-    # Issue 10, slopes: the identified payload's height in the wrench balance's c_z
+    # Slopes: the identified payload's height in the wrench balance's c_z
     "wrench_payload_height": (-1.0, 1.0),
 }
 """Inclusive ranges of ``CTRL_PARAMS`` (strictly positive values get a small positive min)."""

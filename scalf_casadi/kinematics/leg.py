@@ -34,7 +34,8 @@ knee straight, outside the range, or with the foot at the height of the hip axis
 The force is that on the foot-sphere centre; the ground force acts at the contact point 0.03 m
 lower, which makes the estimate differ by the moment of the tangential force about the centre:
 :func:`contact_point_forces_from_torques` takes the contact point's Jacobian instead (the
-controller's eq. 20, since issue 10's slopes, where that moment made F_z 1.7 % too large).
+controller's eq. 20, since the slopes of docs/terrain.md, where that moment made F_z 1.7 % too
+large).
 """
 
 from __future__ import annotations
@@ -182,7 +183,7 @@ def contact_point_forces_from_torques(robot: RobotDescription,
     ``J_c = J - [d]x Jw`` (``Jw`` the calf's angular Jacobian). :func:`contact_forces_from_torques`
     (``d = 0``) reads the moment ``d x F`` of a tangential force as a force: on a 15 deg slope the
     stance feet carry ``F sin 15`` along the slope and the 0.03 m radius makes the vertical
-    support 1.7 % too large (issue 10, docs/terrain.md). With ``d = 0`` the two are equal.
+    support 1.7 % too large (docs/terrain.md). With ``d = 0`` the two are equal.
 
     Inputs:
         q (12): joint angles, ``conventions.JOINT_NAMES`` order, rad.

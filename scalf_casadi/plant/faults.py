@@ -1,4 +1,4 @@
-"""Sensor faults injected on purpose (issue 5): a NaN burst in every sensor, a one-leg dropout.
+"""Sensor faults injected on purpose (robustness): a NaN burst in every sensor, a one-leg dropout.
 
 They corrupt only what the controller reads (the sensor frame), never the physics.
 """

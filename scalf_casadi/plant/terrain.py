@@ -1,4 +1,4 @@
-"""Inclined ground (issue 10): the scene's terrain from ``terrain.*`` and its ground truth.
+"""Inclined ground: the scene's terrain from ``terrain.*`` and its ground truth.
 
 Geometry (``config.TerrainConfig``): the uphill direction of the fall line is
 u = [cos h, sin h, 0] (h = ``heading_deg``, W), s = u . [x, y] the horizontal distance along it,

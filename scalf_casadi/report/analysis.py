@@ -94,9 +94,9 @@ CM = 100.0
 METHOD_KIND = {"paper": "a", "tuned": "b", "wrench": "b"}
 METHODS = ("paper", "tuned", "wrench")
 """The CoM estimators side by side: the paper's (faithful), ours on the paper's family (tuned),
-and the wrench estimator (issue 9)."""
+and the wrench estimator."""
 
-# Issue 9's own criteria for the wrench estimator (kind d).
+# The wrench estimator's own criteria (kind d).
 I9_BAND_TIME_S = 1.5
 """Both axes within 0.6 / 0.5 cm <= 1.5 s after the trot starts, to the end."""
 I9_ERROR_CM = 0.5
@@ -799,9 +799,9 @@ def analyze_ve(g: Group) -> dict:
         if eq24 is None:
             flat = [p for c in cases for p in c.get("seeds", [c])]
             # The wrench estimator's event test and friction prior were tuned on these runs
-            # (issue 9 follow-up, docs/wrench-evaluation.md): a tuning set for it.
+            # (friction-aware balance, docs/wrench-evaluation.md): a tuning set for it.
             i9, ich = _i9_payload_checks(flat, "Table 3, 20 cases", "V-E", "tuning")
-            out[key]["issue9"] = i9
+            out[key]["wrench_criteria"] = i9
             checks += ich
     out["checks"] = checks
     return out
@@ -879,7 +879,7 @@ def analyze_heldout(g: Group) -> dict:
         checks += ch
         if suffix == "wrench":
             i9, ich = _i9_payload_checks(cases, label, "held-out", set_)
-            out["payload"][key]["issue9"] = i9
+            out["payload"][key]["wrench_criteria"] = i9
             checks += ich
     out["decision"] = _decision(out)
     out["checks"] = checks
@@ -887,7 +887,7 @@ def analyze_heldout(g: Group) -> dict:
 
 
 # --------------------------------------------------------------------------------------------
-# Issue 9: the wrench estimator's own criteria (kind d) and the default decision
+# The wrench estimator's own criteria (kind d) and the default decision
 
 
 def _i9_com_checks(section: str, runs: list[dict], label: str, set_: str) -> list[dict]:
@@ -901,7 +901,7 @@ def _i9_com_checks(section: str, runs: list[dict], label: str, set_: str) -> lis
     cal = [r.get("calibration") or [None, None] for r in runs]
     cx = seed_stats([c[0] for c in cal])
     cy = seed_stats([c[1] for c in cal])
-    lab = f"[issue 9, wrench] {label}"
+    lab = f"[wrench criteria] {label}"
     return [
         _check(section, f"{lab}: both axes within 0.6 / 0.5 cm <= {I9_BAND_TIME_S:g} s after the "
                "trot start, to the end", f"(ours: <= {I9_BAND_TIME_S:g} s; paper < 3 s)",
@@ -948,10 +948,10 @@ def _i9_impact_checks(case: str, results: list[dict | None]) -> list[dict]:
     what = "100 kg pushes" if "push100" in case else "V-A pendulum strikes (50 kg)"
     done = len(good) == n and n > 0
     return [
-        _check("V-A", f"[issue 9, wrench] {what}: no load or unload event ({len(imps)} strikes "
+        _check("V-A", f"[wrench criteria] {what}: no load or unload event ({len(imps)} strikes "
                f"over {n} seeds)", "(ours: none)", f"{n_mass} load/unload events; {falls} fell",
                (n_mass == 0) if done else None, "d"),
-        _check("V-A", f"[issue 9, wrench] {what}: CoM back within 0.6 / 0.5 cm <= "
+        _check("V-A", f"[wrench criteria] {what}: CoM back within 0.6 / 0.5 cm <= "
                f"{I9_IMPACT_RECOVERY_S:g} s after each strike", "(ours: <= 1 s; paper < 3 s)",
                f"median {_fmt(rec['median'])} s, worst "
                f"{_fmt(rec['worst']) if not rec['n_missing'] else 'not back'}",
@@ -979,7 +979,7 @@ def _i9_payload_checks(cases: list[dict], label: str, section: str,
           "false_events": false, "runs_with_false_events": n_false_runs,
           "missed_masses_kg": sorted(set(missed))}
     done = len(run) == n and n > 0
-    lab = f"[issue 9, wrench] {label}"
+    lab = f"[wrench criteria] {label}"
     nomiss = f" ({pos['n_missing']} without an estimate)" if pos["n_missing"] else ""
     miss = f"; not detected: {', '.join(f'{m:g}' for m in i9['missed_masses_kg'])} kg" \
         if missed else ""

@@ -18,7 +18,7 @@ sample of the stance, ``stance_window = [0, 1]``, and no wait after a command ch
 ``steady_time = 0``; for Table 3 also eq. 24, ``method = "com-shift"``, sampling once the CoM
 estimate has settled); ``"tuned"`` runs our defaults of the same estimator family (the 0.3-0.7
 stance window and the 1 s wait, both tuned on V-A; the ``impulse`` payload identification);
-``"none"`` has no adaptation; ``"wrench"`` runs the wrench estimator of issue 9
+``"none"`` has no adaptation; ``"wrench"`` runs the Newton-Euler wrench estimator
 (``controller.com.method = "wrench"``). Every run names its ``controller.com.method``
 explicitly, so the report does not depend on that key's default.
 
@@ -85,7 +85,7 @@ default of ``controller.com.method`` is."""
 TUNED = PAPER_METHOD
 """Our tuned variant of the paper's estimator (the defaults of ``controller.com.*``)."""
 WRENCH = ('controller.com.method="wrench"',)
-"""The wrench estimator (issue 9; estimation/wrench.py)."""
+"""The wrench estimator (estimation/wrench.py)."""
 NO_ADAPTATION = (*PAPER_METHOD, "controller.adapt_com=false",
                  "controller.identify_payload=false")
 """Overrides of the baseline without the paper's method."""
@@ -117,7 +117,7 @@ TUNING_SET = (
     ("Table 3 with the wrench estimator (realistic, seeds 0-2), V-A, its pendulum and the 100 kg "
      "pushes, moving-load (realistic, seeds 0-4), V-A ideal, and 10 payloads of 0-150 kg drawn "
      "with seed 4243 (scripts/wrench_subset.py tune150, realistic, seeds 0-4)",
-     "wrench (issue 9 follow-up): friction prior, detect_mass 5 kg, cusum_threshold 2 N s, "
+     "wrench (friction-aware balance): friction prior, detect_mass 5 kg, cusum_threshold 2 N s, "
      "hold_time 0.1 s, q_mass 1 kg/sqrt(s) (realistic preset); the ideal sigma floor"),
 )
 """(case, what was tuned on it): the tuning set."""
@@ -210,7 +210,7 @@ VA_PAPER = Experiment("va-paper", "V-A", "trot in place, CoM [0.15, -0.08] m, th
                       VA_HORIZON_S, method="paper")
 VA_TUNED = Experiment("va-tuned", "V-A", "as va-paper, our estimator (stance window 0.3-0.7, "
                       "steady_time 1 s)", "com-offset", TUNED, VA_DURATION_S, VA_HORIZON_S)
-VA_WRENCH = Experiment("va-wrench", "V-A", "as va-paper, the wrench estimator (issue 9)",
+VA_WRENCH = Experiment("va-wrench", "V-A", "as va-paper, the wrench estimator",
                        "com-offset", WRENCH, VA_DURATION_S, VA_HORIZON_S, method="wrench")
 VA_NO_ADAPT = Experiment("va-no-adapt", "V-A", "as va-paper, without adaptation (Fig. 6)",
                          "com-offset", NO_ADAPTATION, VA_DURATION_S, VA_HORIZON_S,
@@ -224,7 +224,8 @@ VA_PENDULUM_WRENCH = Experiment("va-pendulum-wrench", "V-A", "as va-pendulum-pap
                                 "estimator", "pendulum", WRENCH, VA_DURATION_S, VA_HORIZON_S,
                                 method="wrench")
 PUSH_MASS_KG = 100.0
-"""Bob mass of the 100 kg pushes (issue 9: no load event, the CoM back in the band <= 1 s)."""
+"""Bob mass of the 100 kg pushes (the wrench estimator's criteria: no load event, the CoM back in
+the band <= 1 s)."""
 VA_PUSH = tuple(Experiment(
     f"va-push100-{m}", "V-A", f"as va-pendulum-{m}, a {PUSH_MASS_KG:g} kg bob", "pendulum",
     (*METHOD_OVERRIDES[m], f"pendulum.mass={PUSH_MASS_KG!r}"), VA_DURATION_S, VA_HORIZON_S,
@@ -378,7 +379,7 @@ VE_WRENCH = tuple(Experiment(
      f"payload.unload_time={WRENCH_UNLOAD_S!r}", *WRENCH), WRENCH_PAYLOAD_DURATION_S,
     tags=("wrench",), method="wrench")
     for i, (x, y) in enumerate(VE_COMS, start=1) for m in VE_MASSES_KG)
-"""Table 3 with the wrench estimator (issue 9)."""
+"""Table 3 with the wrench estimator."""
 
 # --------------------------------------------------------------------------------------------
 # Held-out set
@@ -391,8 +392,8 @@ HELDOUT_COM_BOUNDS_M = (0.18, 0.10)
 HELDOUT_N_PAYLOAD = 10
 HELDOUT_MASS_KG = (20.0, 120.0)
 HELDOUT_WIDE_MASS_KG = (0.0, 150.0)
-"""Issue 9's held-out payloads, 0-150 kg (a second draw, seed HELDOUT_SEED + 2; issue 8's
-20-120 kg set stays as it is)."""
+"""The wrench estimator's held-out payloads, 0-150 kg (a second draw, seed HELDOUT_SEED + 2;
+the 20-120 kg set stays as it is)."""
 HELDOUT_FRESH_SEED = HELDOUT_SEED + 3
 """Seed of a third draw of 0-150 kg payloads (:data:`HO_PAYLOADS_FRESH`), added on 2026-12-15
 when the estimator work looked at the second draw's misses: from then on the second draw is
@@ -501,7 +502,7 @@ def _ho150_impulse(k: int, case: dict) -> Experiment:
 HO_COMS = heldout_coms()
 HO_PAYLOADS = heldout_payloads()
 HO_PAYLOADS_WIDE = heldout_payloads(HELDOUT_SEED + 2, mass_kg=HELDOUT_WIDE_MASS_KG)
-"""Issue 9's 0-150 kg held-out payloads (positions and CoMs drawn as for issue 8's set)."""
+"""The 0-150 kg held-out payloads (positions and CoMs drawn as for the 20-120 kg set)."""
 HO_PAYLOADS_FRESH = heldout_payloads(HELDOUT_FRESH_SEED, mass_kg=HELDOUT_WIDE_MASS_KG)
 """The fresh 0-150 kg draw that judges the wrench estimator from 2026-12-15 on."""
 HO_COM = tuple(_ho_com(k, c, m) for m in ("paper", "tuned", "wrench")
@@ -535,9 +536,9 @@ REALISTIC_EXTRA = ("va-wrench", "va-pendulum-tuned", "va-pendulum-wrench", "va-p
                    *(e.base for e in HO_COM if e.method in ("tuned", "wrench")),
                    *(e.base for e in HO_PAYLOAD if "wide" in e.tags))
 """Further cases of the ``realistic`` column: the wrench estimator beside the paper's family in
-V-A, V-D and V-E, the pendulum and 100 kg pushes, and issue 9's judgement on the held-out cases
-(CoMs with our tuned paper estimator and the wrench one; the 0-150 kg payloads with both). The
-held-out CoMs of the tuned paper estimator run 15 s there (budget)."""
+V-A, V-D and V-E, the pendulum and 100 kg pushes, and the wrench estimator's judgement on the
+held-out cases (CoMs with our tuned paper estimator and the wrench one; the 0-150 kg payloads with
+both). The held-out CoMs of the tuned paper estimator run 15 s there (budget)."""
 REALISTIC_DURATION_S = {f"ho-com{k}-tuned": 12.0 for k in range(1, HELDOUT_N_COM + 1)}
 """Durations cut in the ``realistic`` column (budget), s: the held-out CoMs of the tuned paper
 estimator run 12 s (error over [10, 12] s; its convergence takes 5-6 s)."""

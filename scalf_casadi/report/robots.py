@@ -1,4 +1,4 @@
-"""The same pipeline on every robot (issue 10, "Robots"): the cases and the README table.
+"""The same pipeline on every robot: the cases and the README table.
 
 Each robot of ``robot.name`` runs five cases with its own preset (``config.robot_preset``: the
 gains are Scalf-III's scaled by Froude similarity, nothing tuned per robot) and ``plant.realism =
@@ -66,7 +66,7 @@ def robot_mass(name: str) -> float:
 
 
 def com_tolerance(name: str) -> float:
-    """CoM tolerance of issue 10, m: 1 cm, or 1 % of the trunk length below 1 m."""
+    """CoM tolerance of the robots table, m: 1 cm, or 1 % of the trunk length below 1 m."""
     length = trunk_box(name)[0]
     return 0.01 if length >= 1.0 else 0.01 * length
 

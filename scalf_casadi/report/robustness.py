@@ -1,4 +1,4 @@
-"""Robustness campaign (issue 5): a 10-minute soak and 100 seeded pendulum pushes.
+"""Robustness campaign: a 10-minute soak and 100 seeded pendulum pushes.
 
 ``run_campaign(out_dir)`` writes ``robustness.md`` and ``robustness.json``:
 
@@ -47,7 +47,7 @@ those of the earlier campaigns); ``held-out`` is never run while tuning."""
 PUSHES_PER_SEED = 80
 """Push cases per seed (the first ``n`` draws of the seed's generator)."""
 REQUIRED_LATERAL_PCT = 98.0
-"""Issue 8: share of lateral 50-100 kg pushes to survive on held-out seeds, %."""
+"""Push recovery: required share of lateral 50-100 kg pushes to survive on held-out seeds, %."""
 
 
 def soak(duration: float = 600.0, progress: bool = True, overrides: tuple[str, ...] = ()) -> dict:

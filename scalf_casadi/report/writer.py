@@ -140,15 +140,15 @@ def _reading_guide() -> list[str]:
          "pendulum, the 100 kg pushes, Table 3 with the wrench estimator on 3 seeds and the "
          "held-out cases); the prototype column runs 2 seeds and V-C's wrench rows 2 (budget).",
          "- **Methods.** Every run names `controller.com.method`: `paper` for the paper's "
-         "method and our tuned variant of it, `wrench` for the wrench estimator of issue 9 "
-         "(kind b against the paper's numbers, kind d `[issue 9, wrench]` for issue 9's own "
-         "figures: the band <= 1.5 s, error <= 0.5 cm, mass <= 3 %, position <= 3 cm, "
+         "method and our tuned variant of it, `wrench` for the Newton-Euler wrench "
+         "estimator (kind b against the paper's numbers, kind d `[wrench criteria]` for its own "
+         "criteria: the band <= 1.5 s, error <= 0.5 cm, mass <= 3 %, position <= 3 cm, "
          "load / unload <= 0.3 s, no load event for an impact and back in the band <= 1 s, "
          "|error| < 2 sigma in >= 90 % of the samples, no false events).", "",
          "**Tuning set** (every gain, window and threshold was chosen on these; they are not "
          f"evidence of generalisation). The **held-out set** is drawn with the fixed seed "
          f"{HELDOUT_SEED} (10 CoMs in |c_x| <= 18 cm, |c_y| <= 10 cm; 10 payloads of 20-120 kg "
-         "over the deck, and issue 9's 10 of 0-150 kg drawn with the seed + 2) and nothing was "
+         "over the deck, and 10 of 0-150 kg drawn with the seed + 2) and nothing was "
          "tuned on it. The wrench estimator was worked on while looking at the seed + 2 "
          "draw's misses (2026-12-15): its wrench figures on that draw are set "
          f"\"{SEEN_SET}\" (out of the held-out headline), and a fresh draw (seed + 3) judges "
@@ -423,7 +423,7 @@ def _ve(s: dict, figs: dict) -> list[str]:
         L += ["### Our method (`impulse`, the tuned estimator)", ""]
         L += _payload_tables(s["default"])
     if "wrench" in s:
-        L += ["### The wrench estimator (issue 9; loaded at 3 s, unloaded at 6.5 s, 9 s; the "
+        L += ["### The wrench estimator (loaded at 3 s, unloaded at 6.5 s, 9 s; the "
               "position is not told)", ""]
         L += _payload_tables(s["wrench"])
     L += _image(figs.get("table3"), "Table 3: identified vs true payload mass")
@@ -439,8 +439,9 @@ def _heldout(s: dict, figs: dict) -> list[str]:
          "(|x| <= 60 cm, |y| <= 25 cm, inside the trunk's 68 x 28.5 cm half-footprint), on a "
          "trunk CoM uniform in |c_x| <= 10 cm, |c_y| <= 5 cm, loaded at 10 s. The paper assumes a "
          "known cabin: for eq. 24 the controller's `payload_id.cabin_position` is set to the "
-         "drawn position; `impulse` is not told it (it does not need it). Issue 9 adds 10 payloads "
-         "of 0-150 kg (seed + 2, the same deck and CoM bounds): the wrench estimator runs both "
+         "drawn position; `impulse` is not told it (it does not need it). The wrench "
+         "estimator's criteria add 10 payloads of 0-150 kg (seed + 2, the same deck and CoM "
+         "bounds): the wrench estimator runs both "
          "sets (loaded at 3 s, unloaded at 6.5 s, 9 s; the position not told), `impulse` the "
          "0-150 kg set too (loaded at 8 s, 16 s); the wrench held-out CoMs run 10 s. On "
          "2026-12-15 the wrench estimator was worked on while looking at the 0-150 kg set's "
@@ -481,12 +482,12 @@ def _heldout(s: dict, figs: dict) -> list[str]:
 
 
 def _side_by_side(summary: dict) -> list[str]:
-    """Issue 9: the paper's estimator family and the wrench estimator per Sec. V experiment, in
+    """The paper's estimator family and the wrench estimator per Sec. V experiment, in
     the ideal and realistic columns (median (worst) over seeds where there are several)."""
     L = ["## The paper's estimator and the wrench estimator side by side", "",
          "`paper`: eq. 17-24 as the paper states them (kind a); `tuned`: the same estimator "
          "with our tuned stance window and wait, `impulse` identification (kind b); `wrench`: "
-         "the Newton-Euler wrench estimator of issue 9 (kinds b and d). Cells: median (worst) "
+         "the Newton-Euler wrench estimator (kinds b and d). Cells: median (worst) "
          "over the seeds and cases; `-` not run in that column.", ""]
     for col in ("ideal", "realistic"):
         c = summary["columns"].get(col)
@@ -619,22 +620,22 @@ def _runs_table(summary: dict, exps: tuple[Experiment, ...]) -> list[str]:
 WRITERS = {"V-A": _va, "V-B": _vb, "V-C": _vc, "V-D": _vd, "V-E": _ve, "held-out": _heldout}
 
 
-ISSUE9_PREFIX = "[issue 9, wrench] "
-"""Claims of issue 9's own criteria (kind d) start with this."""
+WRENCH_CRITERIA_PREFIX = "[wrench criteria] "
+"""Claims of the wrench estimator's own criteria (kind d) start with this."""
 SET_ORDER = ("tuning", "held-out", SEEN_SET)
-"""Order of the sets in :func:`_issue9` (other sets after them)."""
+"""Order of the sets in :func:`_wrench_criteria` (other sets after them)."""
 
 
-def _issue9(summary: dict) -> list[str]:
-    """Issue 9's figures of the wrench estimator per column, the held-out set apart."""
-    L = ["## Issue 9's figures (the wrench estimator's own criteria, kind d)", "",
-         "Each criterion of issue 9 as the report measures it, per column, grouped by set: "
+def _wrench_criteria(summary: dict) -> list[str]:
+    """The wrench estimator's own criteria per column, the held-out set apart."""
+    L = ["## The wrench estimator's own criteria (kind d)", "",
+         "Each criterion as the report measures it, per column, grouped by set: "
          "`tuning` (the cases its gains were chosen on), `held-out` (nothing was tuned on "
          f"them), `{SEEN_SET}` (held out once, then looked at while the estimator was worked "
-         "on). Issue 9 is judged on the realistic column's held-out rows.", ""]
+         "on). The estimator is judged on the realistic column's held-out rows.", ""]
     for col in ("realistic", "ideal"):
         checks = [c for c in (summary["columns"].get(col) or {}).get("checks", [])
-                  if c["claim"].startswith(ISSUE9_PREFIX)]
+                  if c["claim"].startswith(WRENCH_CRITERIA_PREFIX)]
         if not checks:
             continue
         rank = {k: i for i, k in enumerate(SET_ORDER)}
@@ -642,7 +643,7 @@ def _issue9(summary: dict) -> list[str]:
         met = sum(1 for c in checks if c["ok"])
         L += [f"**{COLUMN_TITLES[col]}**: {met} of {len(checks)} met", ""]
         L += _table(["set", "section", "criterion", "ours", "met"],
-                    [[c["set"], c["section"], c["claim"][len(ISSUE9_PREFIX):], c["ours"],
+                    [[c["set"], c["section"], c["claim"][len(WRENCH_CRITERIA_PREFIX):], c["ours"],
                       _mark(c["ok"])] for c in checks]) + [""]
     return L
 
@@ -679,7 +680,7 @@ def render_markdown(summary: dict, exps: tuple[Experiment, ...], figs: dict,
         L += [f"- `{k}` fell" for k in summary["fell"]]
         L += [""]
     L += _side_by_side(summary)
-    L += _issue9(summary)
+    L += _wrench_criteria(summary)
     for col in COLUMNS:
         if col in summary["columns"]:
             L += [f"## Checks, {COLUMN_TITLES[col]} column", ""]

@@ -39,7 +39,7 @@ tau_measured       (N, 12)   N m     joint torques the controller read (the torq
 imu_gyro_bias      (N, 3)    rad/s   true gyro bias, B axes (0 with exact sensors)
 imu_accel_bias     (N, 3)    m/s^2   true accelerometer bias, B axes (0 with exact sensors)
                                      (these four are NaN unless meta['plant_realism'])
-wrench_m           (N,)      kg      wrench estimator's total mass (issue 9; runs whatever
+wrench_m           (N,)      kg      wrench estimator's total mass (it runs whatever
                                      controller.com.method)
 wrench_sigma_m     (N,)      kg      its standard deviation
 wrench_com         (N, 2)    m       wrench estimator's CoM [c_x, c_y], B
@@ -48,7 +48,7 @@ wrench_p_pyl       (N, 2)    m       position of the last payload change, B
 wrench_event       (N,)      1       event confirmed at the tick (0 none, 1 load, 2 unload,
                                      3 impact; estimation/events.py EVENT_KINDS)
 wrench_event_time  (N,)      s       estimated onset of that event (-1 none)
-est_terrain_n      (N, 3)    1       controller's ground-plane normal estimate, W (issue 10)
+est_terrain_n      (N, 3)    1       controller's ground-plane normal estimate, W (terrain)
 tick_us            (N,)      us      wall time of the controller tick (MPC included)
 plant_us           (N,)      us      wall time of the plant step
 mpc_t              (M,)      s       time of each MPC solve

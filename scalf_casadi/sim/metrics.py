@@ -171,7 +171,7 @@ def compute_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
                     "mass_calibration": calib["mass_calibration"]},
         **event_metrics(log, cfg),
         "impacts": impact_metrics(log, cfg),
-        # Issue 10: runs on inclined terrain also get sim/terrain_metrics.py's figures.
+        # Runs on inclined terrain also get sim/terrain_metrics.py's figures.
         **({"terrain": terrain_metrics(log, cfg, ATTITUDE_WINDOW_S, VELOCITY_WINDOW_S)}
            if cfg.terrain.kind != "flat" else {}),
     }
@@ -268,7 +268,7 @@ def write_metrics(metrics: dict, path: Path) -> None:
 
 
 # --------------------------------------------------------------------------------------------
-# Issue 9: the wrench estimator (controller.com.method), its sigmas and events
+# The wrench estimator (controller.com.method), its sigmas and events
 
 EVENT_MATCH_S = {"load": (-0.2, 1.0), "unload": (-0.2, 1.0), "impact": (0.2, 1.2)}
 """An event matches a disturbance when its time minus the disturbance's (load/unload start,
@@ -350,7 +350,7 @@ def payload_position_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
 
 
 # --------------------------------------------------------------------------------------------
-# Issue 9: what the wrench estimator must show (detection latency, impacts, calibration)
+# What the wrench estimator must show (detection latency, impacts, calibration)
 
 GRAVITY_MPS2 = 9.81
 K_HALF = 1.8540746773013719

@@ -1,4 +1,4 @@
-"""Figures of a run on inclined terrain (issue 10), for ``metrics.json``'s ``terrain`` section.
+"""Figures of a run on inclined terrain, for ``metrics.json``'s ``terrain`` section.
 
 The truth terrain under the robot at each tick is the least-squares plane through the ground
 under the four hips (true trunk position and yaw; ``plant/terrain.py``,

@@ -81,7 +81,7 @@ def test_wrench_runs_beside_the_paper_in_every_section_of_ideal_and_realistic():
         assert fam <= secs | {"V-B", "V-C"} if col == "realistic" else fam <= secs, col
     wrench = [e for e in runs if e.method == "wrench"]
     assert all(e.config().controller.com.method == "wrench" for e in wrench[:5])
-    # Issue 9's payload draw is 0-150 kg; issue 8's stays 20-120 kg.
+    # The wrench estimator's payload draw is 0-150 kg; the first held-out set stays 20-120 kg.
     assert all(0.0 <= p["mass"] <= 150.0 for p in X.HO_PAYLOADS_WIDE)
     assert all(20.0 <= p["mass"] <= 120.0 for p in X.HO_PAYLOADS)
     assert X.HO_PAYLOADS_WIDE != X.HO_PAYLOADS
