@@ -20,7 +20,7 @@ from scalf_casadi.sim.loop import simulate
 from scalf_casadi.sim.metrics import compute_metrics
 
 LOOP = ((0.0, 0.0), (0.4, 0.0), (0.4, 0.2), (-0.3, 0.2), (-0.3, -0.2))
-"""O-1-2-3-4 (the default waypoints of config.py without the closing O), B, m."""
+"""O-1-2-3-4 (the default waypoints of config/disturbances.py without the closing O), B, m."""
 
 
 def main(duration: float = 600.0, seed: int = 0) -> dict:

@@ -1,0 +1,208 @@
+"""What ``plant.realism``, ``robot.variant`` and ``robot.name`` fill in."""
+
+from __future__ import annotations
+
+import functools
+import tomllib
+from typing import Any
+
+from scalf_casadi.config.paths import MODEL_DIR
+from scalf_casadi.config.robot import ROBOT_NAMES
+from scalf_casadi.config.scenario import ScenarioConfig
+
+REALISM_PRESETS: dict[str, dict] = {
+    "ideal": {},
+    "realistic": {
+        # Values and their sources: models/scalf3/README.md ("Realistic sensing and actuation").
+        "plant": {
+            "actuators": {"time_constant": 0.010, "delay": 0.002, "rate_limit": 50.0,
+                          "coulomb_friction": 10.0, "viscous_friction": 5.0},
+            "sensors": {"torque_noise": 0.01, "torque_bias": 0.005,
+                        "gyro_noise_density": 4.4e-5, "gyro_bias_walk": 2.0e-6,
+                        "gyro_bias": 1.2e-3, "accel_noise_density": 1.0e-3,
+                        "accel_bias_walk": 1.0e-4, "accel_bias": 2.0e-2,
+                        "encoder_resolution": 9.6e-5,
+                        "orientation": False, "joint_velocity": False},
+        },
+        # The wrench estimator's noise model and offset calibration for these sensors (chosen on
+        # the tuning cases trot-in-place with CoM [0.05, 0.04] and [-0.06, 0.03]; docs/theory.md).
+        # The joint friction (the load cells do not see it) is estimated with the mass
+        # (sigma_friction); with it the vertical innovation's std is ~17 N (was ~110 N), so
+        # detect_mass 5 kg, cusum_threshold 2 N s and hold_time 0.1 s (were 20, 5, 0.15;
+        # chosen on Table 3 seeds 0-1, the V-A, pendulum and 100 kg push seeds, the tuning
+        # draws of scripts/wrench_subset.py and moving-load; docs/wrench-evaluation.md);
+        # q_mass 1 kg/sqrt(s) (was 0.2: the mass filter kept the first seconds' bias, while the
+        # torque offset and the friction settle, 2-3 kg on the tuning draws' seeds 3-4).
+        # cusum_threshold stays 2 N s: 1.5 confirmed the 15-17 kg tuning draws 0.28 s after the
+        # load instead of 0.37 s, but gave a false unload in the 10-minute moving-load trot
+        # (550.4 s; docs/wrench-evaluation.md, "Event timing").
+        # torque_offset_time 0.5 s (was 2: the offset average was still settling at a load 3 s
+        # after power-on and through the 3.5 s until the payload is read, which the payload
+        # inherited as a drift of m and c; Table 3 and the tune150 draws, docs/wrench-evaluation.md
+        # "Payload mass and position").
+        "controller": {"estimator": {"attitude": "filter", "joint_velocity": "difference"},
+                       "com": {"method": "wrench"},
+                       "wrench": {"sigma_force": 190.0, "detect_mass": 5.0,
+                                  "sigma_moment": 300.0, "torque_offset_time": 0.5,
+                                  "sigma_floor": [2.0, 0.003],
+                                  "sigma_friction": [20.0, 10.0], "hold_time": 0.1,
+                                  "cusum_threshold": 2.0, "q_mass": 1.0}},
+    },
+}
+"""What ``plant.realism`` fills in: nested tables of defaults, under the keys a scenario sets."""
+
+VARIANT_PRESETS: dict[str, dict] = {
+    "simulation": {},
+    "prototype": {
+        # Table 1, prototype column; models/scalf3/README.md ("Prototype variant").
+        "plant": {"scene": "scalf3/scene_prototype.xml", "trunk_mass": 275.0},
+        # The single-rigid-body MPC carries what the feet carry: trunk 275 + legs 4 x 15 kg.
+        # ... and turns with the legs' inertia too (diag(18.4, 72.1, 76.8) kg m^2 at home).
+        "controller": {"trunk_mass": 335.0, "leg_dynamics": True, "body_inertia": "robot"},
+    },
+}
+"""What ``robot.variant`` fills in (explicit keys win), like :data:`REALISM_PRESETS`."""
+
+
+SCALF3_HEIGHT = 0.70
+"""Scalf-III's nominal trunk height (controller.height's default), m: the length unit of the
+robot scaling."""
+SCALF3_MASS = 300.0
+"""The mass Scalf-III's controller assumes (controller.trunk_mass's default), kg: the mass unit."""
+SCALF3_LEG_MASS = 15.0
+"""Scalf-III's prototype leg (Table 1), kg: the swing gains' unit (they also run the 1 kg legs)."""
+
+ROBOT_SCALING: dict[str, tuple[float, float, float]] = {
+    # key: (power of the length ratio lam, of the mass ratio mu, of the leg-mass ratio mu_leg);
+    # dynamic similarity at equal Froude number: time ~ lam^0.5, force ~ mu, N/m ~ mu / lam.
+    "controller.gait.step_height": (1.0, 0, 0),
+    "controller.gait.contact_clearance": (1.0, 0, 0),
+    "controller.gait.contact_timeout": (0.5, 0, 0),
+    "controller.gait.strike_error": (0.5, 0, 0),
+    "controller.gait.strike_swing_min": (0.5, 0, 0),
+    "controller.gait.strike_remaining": (0.5, 0, 0),
+    "controller.mpc.fz_max": (0, 1, 0),
+    "controller.mpc.weights.p": (-2.0, 0, 0),
+    "controller.mpc.weights.omega": (1.0, 0, 0),
+    "controller.mpc.weights.v": (-1.0, 0, 0),
+    "controller.mpc.weights.force": (0, -2, 0),
+    "controller.swing.k_v": (0.5, 0, 0),
+    "controller.swing.kp": (-1.0, 0, 1),
+    "controller.swing.kd": (-0.5, 0, 1),
+    "controller.swing.cp_dead_zone": (0.5, 0, 0),
+    "controller.swing.i_limit": (1.0, 0, 0),
+    "controller.swing.i_error_max": (0.5, 0, 0),
+    "controller.stand.kp": (-1.0, 1, 0),
+    "controller.stand.kd": (-0.5, 1, 0),
+    "controller.stand.kp_rot": (1.0, 1, 0),
+    "controller.stand.kd_rot": (1.5, 1, 0),
+    "controller.estimator.velocity_gain": (-0.5, 0, 0),
+    "controller.estimator.height_gain": (-0.5, 0, 0),
+    "controller.com.k_dy": (0.5, 0, 0),
+    "controller.com.dead_zone": (0, 1, 0),
+    "controller.com.force_threshold": (0, 1, 0),
+    "controller.wrench.sigma_force": (0, 1, 0),
+    "controller.wrench.sigma_moment": (1.0, 1, 0),
+    "controller.wrench.q_mass": (0, 1, 0),
+    "controller.wrench.q_com": (1.0, 0, 0),
+    "controller.wrench.detect_mass": (0, 1, 0),
+    "controller.wrench.cusum_threshold": (0.5, 1, 0),
+    "controller.wrench.arm_sigma": (0, 1, 0),
+    "controller.wrench.load_sigma_mass": (0, 1, 0),
+    "controller.wrench.load_sigma_com": (1.0, 0, 0),
+    "controller.wrench.com_limit": (1.0, 0, 0),
+    "controller.payload_id.detect_mass": (0, 1, 0),
+    "controller.safety.damping": (1.5, 1, 0),
+}
+"""How each of Scalf-III's dimensional defaults scales to another robot (:func:`robot_preset`):
+value = default * lam**a * mu**b * mu_leg**c with lam = height / SCALF3_HEIGHT, mu = mass /
+SCALF3_MASS, mu_leg = leg mass / SCALF3_LEG_MASS. Dimensionless keys (friction, weights on
+angles, the paper's k_py, ...) are not scaled."""
+
+
+def _section_default(dotted: str) -> Any:
+    """Default of a dotted key of :class:`ScenarioConfig`."""
+    node: Any = ScenarioConfig()
+    for part in dotted.split("."):
+        node = getattr(node, part)
+    return node
+
+
+@functools.cache
+def robot_values(name: str) -> dict[str, Any]:
+    """``[values]`` of ``models/<name>/robot.toml``: each key's ``value`` (the sources stay in
+    the file; :func:`scalf_casadi.kinematics.robot.load_robot_spec` checks every entry has one)."""
+    data = tomllib.loads((MODEL_DIR / name / "robot.toml").read_text(encoding="utf-8"))
+    return {k: v["value"] for k, v in data["values"].items()}
+
+
+def robot_preset(name: str) -> dict:
+    """What ``robot.name`` fills in (explicit keys win), like :data:`VARIANT_PRESETS`.
+
+    Scalf-III: nothing. Another robot: its scene (``<name>/scene.xml``, generated from its URDF
+    by ``scripts/gen_robot_models.py``), the trunk mass of the plant, the total mass for the
+    single rigid body of the MPC with the legs' own dynamics removed (as the prototype variant),
+    its nominal height, gait frequency and cabin (``models/<name>/robot.toml``), the MPC step
+    (half a gait cycle over the horizon, as Scalf-III's 10 x 1/30 s at 1.5 Hz), and every gain of
+    :data:`ROBOT_SCALING` scaled from Scalf-III's defaults.
+    """
+    if name == "scalf3":
+        return {}
+    v = robot_values(name)
+    lam = v["height"] / SCALF3_HEIGHT
+    mu = v["total_mass"] / SCALF3_MASS
+    mu_leg = v["leg_mass"] / SCALF3_LEG_MASS
+    out: dict = {
+        "plant": {"scene": f"{name}/scene.xml", "trunk_mass": v["trunk_mass"]},
+        "payload": {"position": list(v["cabin"])},
+        "controller": {
+            "height": v["height"], "trunk_mass": v["total_mass"], "leg_dynamics": True,
+            "body_inertia": "robot",
+            "gait": {"frequency_hz": v["gait_frequency"]},
+            "mpc": {"dt": 1.0 / (2.0 * v["gait_frequency"] * _section_default(
+                "controller.mpc.horizon"))},
+            "payload_id": {"cabin_position": list(v["cabin"])},
+        },
+    }
+    for key, (a, b, c) in ROBOT_SCALING.items():
+        factor = lam ** a * mu ** b * mu_leg ** c
+        default = _section_default(key)
+        value = ([float(x) * factor for x in default] if isinstance(default, tuple)
+                 else float(default) * factor)
+        node = out
+        parts = key.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return out
+
+
+def _merge_defaults(data: dict, defaults: dict) -> None:
+    """Fill the keys of ``defaults`` that ``data`` does not set (recursively, in place)."""
+    for key, value in defaults.items():
+        if isinstance(value, dict):
+            node = data.setdefault(key, {})
+            if isinstance(node, dict):  # a non-table is reported by _build with its key
+                _merge_defaults(node, value)
+        else:
+            data.setdefault(key, value)
+
+
+def apply_presets(data: dict) -> dict:
+    """A copy of ``data`` with the ``plant.realism``, ``robot.variant`` and ``robot.name``
+    presets filled in (explicit keys win)."""
+    import copy
+
+    out = copy.deepcopy(data)
+    plant = out.get("plant", {})
+    realism = plant.get("realism", "ideal") if isinstance(plant, dict) else "ideal"
+    if isinstance(realism, str) and realism in REALISM_PRESETS:
+        _merge_defaults(out, REALISM_PRESETS[realism])
+    robot = out.get("robot", {})
+    variant = robot.get("variant", "simulation") if isinstance(robot, dict) else "simulation"
+    if isinstance(variant, str) and variant in VARIANT_PRESETS:
+        _merge_defaults(out, VARIANT_PRESETS[variant])
+    name = robot.get("name", "scalf3") if isinstance(robot, dict) else "scalf3"
+    if isinstance(name, str) and name in ROBOT_NAMES:
+        _merge_defaults(out, robot_preset(name))
+    return out  # an unknown realism or variant value is reported by _build with the choices
