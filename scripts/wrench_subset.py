@@ -160,11 +160,11 @@ def summarize(exps: list[Experiment], results: dict[str, dict], extra: list[str]
         res = [results[e.id] for e in runs]
         if any(cfgs[e.id].payload.mass > 0 for e in runs):
             cases = [A.payload_case(results[e.id], cfgs[e.id]) for e in runs]
-            checks += A._i9_payload_checks(cases, key, "V-E", "tuning")[1]
+            checks += A._wrench_payload_checks(cases, key, "V-E", "tuning")[1]
         if "pendulum" in key or "push" in key:
-            checks += A._i9_impact_checks(key, res)
+            checks += A._wrench_impact_checks(key, res)
         else:
-            checks += A._i9_com_checks("V-A", [A._com_run(r) for r in res], key, "tuning")
+            checks += A._wrench_com_checks("V-A", [A._com_run(r) for r in res], key, "tuning")
     print()
     for c in checks:
         ok = {True: "yes", False: "NO ", None: "n/a"}[c["ok"]]

@@ -97,19 +97,19 @@ METHODS = ("paper", "tuned", "wrench")
 and the wrench estimator."""
 
 # The wrench estimator's own criteria (kind d).
-I9_BAND_TIME_S = 1.5
+WRENCH_BAND_TIME_S = 1.5
 """Both axes within 0.6 / 0.5 cm <= 1.5 s after the trot starts, to the end."""
-I9_ERROR_CM = 0.5
+WRENCH_ERROR_CM = 0.5
 """Final error per axis, cm."""
-I9_MASS_PCT = 3.0
+WRENCH_MASS_PCT = 3.0
 """Mass error, worst case, % of the payload."""
-I9_POSITION_CM = 3.0
+WRENCH_POSITION_CM = 3.0
 """Payload position error, cm."""
-I9_LATENCY_S = 0.3
+WRENCH_LATENCY_S = 0.3
 """Load and unload confirmed within this of the truth, s."""
-I9_IMPACT_RECOVERY_S = 1.0
+WRENCH_IMPACT_RECOVERY_S = 1.0
 """The CoM back in the band within this after each strike, s."""
-I9_CALIBRATION = 0.9
+WRENCH_CALIBRATION = 0.9
 """After convergence |error| < 2 sigma in at least this fraction of the samples."""
 
 
@@ -327,11 +327,11 @@ def analyze_va(g: Group) -> dict:
                                      fell == 0 and len(good) == len(pends), "d"))
         out["methods"][method] = m
         if method == "wrench":
-            checks += _i9_com_checks("V-A", runs, "V-A CoM", "tuning")
+            checks += _wrench_com_checks("V-A", runs, "V-A CoM", "tuning")
             for case in (pend, "va-push100-wrench"):
                 if g.has(case):
                     out["runs"].update(g.status(case))
-                    checks += _i9_impact_checks(case, g.results(case))
+                    checks += _wrench_impact_checks(case, g.results(case))
     # Direction (c): the paper's method against no adaptation.
     wb = "va-paper" if g.has("va-paper") else "va-tuned"
     if g.has(wb) and g.has("va-no-adapt"):
@@ -800,9 +800,9 @@ def analyze_ve(g: Group) -> dict:
             flat = [p for c in cases for p in c.get("seeds", [c])]
             # The wrench estimator's event test and friction prior were tuned on these runs
             # (friction-aware balance, docs/wrench-evaluation.md): a tuning set for it.
-            i9, ich = _i9_payload_checks(flat, "Table 3, 20 cases", "V-E", "tuning")
-            out[key]["wrench_criteria"] = i9
-            checks += ich
+            crit, crit_checks = _wrench_payload_checks(flat, "Table 3, 20 cases", "V-E", "tuning")
+            out[key]["wrench_criteria"] = crit
+            checks += crit_checks
     out["checks"] = checks
     return out
 
@@ -846,7 +846,7 @@ def analyze_heldout(g: Group) -> dict:
                    _fin(conv["worst"]) and conv["worst"] <= paper.VA_CONVERGENCE_TIME_S, kind,
                    "held-out")]
         if method == "wrench":
-            checks += _i9_com_checks("held-out", flat, f"{len(cases)} held-out CoMs",
+            checks += _wrench_com_checks("held-out", flat, f"{len(cases)} held-out CoMs",
                                      "held-out")
     for key, prefix, suffix, draws in (("eq24", "ho", "eq24", HO_PAYLOADS),
                                        ("impulse", "ho", "impulse", HO_PAYLOADS),
@@ -878,9 +878,9 @@ def analyze_heldout(g: Group) -> dict:
         out["payload"][key] = {"cases": cases, "counts": counts, "label": label}
         checks += ch
         if suffix == "wrench":
-            i9, ich = _i9_payload_checks(cases, label, "held-out", set_)
-            out["payload"][key]["wrench_criteria"] = i9
-            checks += ich
+            crit, crit_checks = _wrench_payload_checks(cases, label, "held-out", set_)
+            out["payload"][key]["wrench_criteria"] = crit
+            checks += crit_checks
     out["decision"] = _decision(out)
     out["checks"] = checks
     return out
@@ -890,7 +890,7 @@ def analyze_heldout(g: Group) -> dict:
 # The wrench estimator's own criteria (kind d) and the default decision
 
 
-def _i9_com_checks(section: str, runs: list[dict], label: str, set_: str) -> list[dict]:
+def _wrench_com_checks(section: str, runs: list[dict], label: str, set_: str) -> list[dict]:
     """Band <= 1.5 s after the trot start, final error <= 0.5 cm, calibration >= 90 %."""
     n = len(runs)
     if not n:
@@ -903,26 +903,27 @@ def _i9_com_checks(section: str, runs: list[dict], label: str, set_: str) -> lis
     cy = seed_stats([c[1] for c in cal])
     lab = f"[wrench criteria] {label}"
     return [
-        _check(section, f"{lab}: both axes within 0.6 / 0.5 cm <= {I9_BAND_TIME_S:g} s after the "
-               "trot start, to the end", f"(ours: <= {I9_BAND_TIME_S:g} s; paper < 3 s)",
+        _check(section, f"{lab}: both axes within 0.6 / 0.5 cm <= {WRENCH_BAND_TIME_S:g} s after "
+               "the trot start, to the end", f"(ours: <= {WRENCH_BAND_TIME_S:g} s; paper < 3 s)",
                f"median {_fmt(conv['median'])} s, worst "
                f"{_fmt(conv['worst']) if not conv['n_missing'] else 'not converged'}; "
-               f"{sum(1 for v in conv['values'] if _fin(v) and v <= I9_BAND_TIME_S)} of {n} met",
-               _fin(conv["worst"]) and conv["worst"] <= I9_BAND_TIME_S, "d", set_),
-        _check(section, f"{lab}: final error <= {I9_ERROR_CM:g} cm per axis",
-               f"(ours: <= {I9_ERROR_CM:g} cm)",
+               f"{sum(1 for v in conv['values'] if _fin(v) and v <= WRENCH_BAND_TIME_S)} of {n} "
+               "met",
+               _fin(conv["worst"]) and conv["worst"] <= WRENCH_BAND_TIME_S, "d", set_),
+        _check(section, f"{lab}: final error <= {WRENCH_ERROR_CM:g} cm per axis",
+               f"(ours: <= {WRENCH_ERROR_CM:g} cm)",
                f"x median {_fmt(ex['median'])}, worst {_fmt(ex['worst'])} cm; y median "
                f"{_fmt(ey['median'])}, worst {_fmt(ey['worst'])} cm",
                _fin(ex["worst"]) and _fin(ey["worst"]) and max(ex["worst"], ey["worst"])
-               <= I9_ERROR_CM, "d", set_),
+               <= WRENCH_ERROR_CM, "d", set_),
         _check(section, f"{lab}: calibrated, |error| < 2 sigma in >= "
-               f"{100 * I9_CALIBRATION:.0f} % of the samples after convergence (per axis)",
-               f"(ours: >= {100 * I9_CALIBRATION:.0f} %)",
+               f"{100 * WRENCH_CALIBRATION:.0f} % of the samples after convergence (per axis)",
+               f"(ours: >= {100 * WRENCH_CALIBRATION:.0f} %)",
                f"x median {_fmt(_pct(cx['median']), '.0f')} %, lowest "
                f"{_fmt(_pct(_lowest(cx)), '.0f')} %; y median {_fmt(_pct(cy['median']), '.0f')} %, "
                f"lowest {_fmt(_pct(_lowest(cy)), '.0f')} % (n/a: not converged)",
                _fin(_lowest(cx)) and _fin(_lowest(cy)) and min(_lowest(cx), _lowest(cy))
-               >= I9_CALIBRATION, "d", set_)]
+               >= WRENCH_CALIBRATION, "d", set_)]
 
 
 def _pct(v: Any) -> float | None:
@@ -937,7 +938,7 @@ def _lowest(st: dict) -> float | None:
     return float(min(vals))
 
 
-def _i9_impact_checks(case: str, results: list[dict | None]) -> list[dict]:
+def _wrench_impact_checks(case: str, results: list[dict | None]) -> list[dict]:
     """No load / unload event for an impact; the CoM back in the band <= 1 s after each."""
     good = [r for r in results if _ok(r)]
     n = len(results)
@@ -952,14 +953,14 @@ def _i9_impact_checks(case: str, results: list[dict | None]) -> list[dict]:
                f"over {n} seeds)", "(ours: none)", f"{n_mass} load/unload events; {falls} fell",
                (n_mass == 0) if done else None, "d"),
         _check("V-A", f"[wrench criteria] {what}: CoM back within 0.6 / 0.5 cm <= "
-               f"{I9_IMPACT_RECOVERY_S:g} s after each strike", "(ours: <= 1 s; paper < 3 s)",
+               f"{WRENCH_IMPACT_RECOVERY_S:g} s after each strike", "(ours: <= 1 s; paper < 3 s)",
                f"median {_fmt(rec['median'])} s, worst "
                f"{_fmt(rec['worst']) if not rec['n_missing'] else 'not back'}",
-               (_fin(rec["worst"]) and rec["worst"] <= I9_IMPACT_RECOVERY_S) if done else None,
+               (_fin(rec["worst"]) and rec["worst"] <= WRENCH_IMPACT_RECOVERY_S) if done else None,
                "d")]
 
 
-def _i9_payload_checks(cases: list[dict], label: str, section: str,
+def _wrench_payload_checks(cases: list[dict], label: str, section: str,
                        set_: str) -> tuple[dict, list[dict]]:
     """Mass <= 3 % worst, position <= 3 cm, load and unload <= 0.3 s, mass calibration."""
     run = [c for c in cases if "identified_kg" in c]
@@ -974,49 +975,50 @@ def _i9_payload_checks(cases: list[dict], label: str, section: str,
     false = sum(int(c.get("false_events") or 0) for c in run)
     n_false_runs = sum(1 for c in run if c.get("false_events"))
     missed = [c["mass_kg"] for c in run if not (_fin(c.get("detection_delay_s")))]
-    i9 = {"error_pct": err, "error_kg": err_kg, "position_error_cm": pos,
+    crit = {"error_pct": err, "error_kg": err_kg, "position_error_cm": pos,
           "load_latency_s": lat, "unload_latency_s": ulat, "mass_calibration": cal,
           "false_events": false, "runs_with_false_events": n_false_runs,
           "missed_masses_kg": sorted(set(missed))}
     done = len(run) == n and n > 0
     lab = f"[wrench criteria] {label}"
     nomiss = f" ({pos['n_missing']} without an estimate)" if pos["n_missing"] else ""
-    miss = f"; not detected: {', '.join(f'{m:g}' for m in i9['missed_masses_kg'])} kg" \
+    miss = f"; not detected: {', '.join(f'{m:g}' for m in crit['missed_masses_kg'])} kg" \
         if missed else ""
     checks = [
-        _check(section, f"{lab}: mass error <= {I9_MASS_PCT:g} % (worst over cases and seeds)",
-               f"(ours: <= {I9_MASS_PCT:g} %)",
+        _check(section, f"{lab}: mass error <= {WRENCH_MASS_PCT:g} % (worst over cases and seeds)",
+               f"(ours: <= {WRENCH_MASS_PCT:g} %)",
                f"median {_fmt(err['median'], '.1f')} %, worst {_fmt(err['worst'], '.1f')} % "
                f"(worst {_fmt(err_kg['worst'], '.1f')} kg){miss}",
-               (_fin(err["worst"]) and err["worst"] <= I9_MASS_PCT) if done else None, "d",
+               (_fin(err["worst"]) and err["worst"] <= WRENCH_MASS_PCT) if done else None, "d",
                set_),
-        _check(section, f"{lab}: payload position within {I9_POSITION_CM:g} cm",
-               f"(ours: <= {I9_POSITION_CM:g} cm)",
+        _check(section, f"{lab}: payload position within {WRENCH_POSITION_CM:g} cm",
+               f"(ours: <= {WRENCH_POSITION_CM:g} cm)",
                f"median {_fmt(pos['median'])} cm, worst "
                f"{_fmt(pos['worst']) if not pos['n_missing'] else 'n/a'} cm"
                f"{nomiss}",
-               (_fin(pos["worst"]) and pos["worst"] <= I9_POSITION_CM) if done else None, "d",
+               (_fin(pos["worst"]) and pos["worst"] <= WRENCH_POSITION_CM) if done else None, "d",
                set_),
-        _check(section, f"{lab}: load and unload confirmed <= {I9_LATENCY_S:g} s after the truth",
-               f"(ours: <= {I9_LATENCY_S:g} s)",
+        _check(section, f"{lab}: load and unload confirmed <= {WRENCH_LATENCY_S:g} s after the "
+               "truth",
+               f"(ours: <= {WRENCH_LATENCY_S:g} s)",
                f"load median {_fmt(lat['median'])} s, worst "
                f"{_fmt(lat['worst']) if not lat['n_missing'] else 'missed'}; unload median "
                f"{_fmt(ulat['median'])} s, worst "
                f"{_fmt(ulat['worst']) if not ulat['n_missing'] else 'missed'}",
-               (_fin(lat["worst"]) and lat["worst"] <= I9_LATENCY_S
-                and (ulat["n"] == 0 or (_fin(ulat["worst"]) and ulat["worst"] <= I9_LATENCY_S)))
+               (_fin(lat["worst"]) and lat["worst"] <= WRENCH_LATENCY_S
+                and (ulat["n"] == 0 or (_fin(ulat["worst"]) and ulat["worst"] <= WRENCH_LATENCY_S)))
                if done else None, "d", set_),
         _check(section, f"{lab}: mass calibrated, |error| < 2 sigma_m in >= "
-               f"{100 * I9_CALIBRATION:.0f} % of the samples from 1 s after the last change",
-               f"(ours: >= {100 * I9_CALIBRATION:.0f} %)",
+               f"{100 * WRENCH_CALIBRATION:.0f} % of the samples from 1 s after the last change",
+               f"(ours: >= {100 * WRENCH_CALIBRATION:.0f} %)",
                f"median {_fmt(_pct(cal['median']), '.0f')} %, lowest "
                f"{_fmt(_pct(_lowest(cal)), '.0f')} %",
-               (_fin(_lowest(cal)) and _lowest(cal) >= I9_CALIBRATION) if done else None, "d",
+               (_fin(_lowest(cal)) and _lowest(cal) >= WRENCH_CALIBRATION) if done else None, "d",
                set_),
         _check(section, f"{lab}: no false events", "(ours: none)",
                f"{false} false events in {n_false_runs} of {len(run)} runs",
                (false == 0) if done else None, "d", set_)]
-    return i9, checks
+    return crit, checks
 
 
 def _decision(ho: dict) -> dict:
