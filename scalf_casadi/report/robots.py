@@ -1,4 +1,4 @@
-"""The same pipeline on every robot: the cases and the README table.
+"""The same pipeline on every robot: the cases and the robots table (docs/results.md).
 
 Each robot of ``robot.name`` runs five cases with its own preset (``config.robot_preset``: the
 gains are Scalf-III's scaled by Froude similarity, nothing tuned per robot) and ``plant.realism =
@@ -137,7 +137,7 @@ def case_figures(case: RobotCase, metrics: dict) -> dict:
 
 
 def markdown_table(rows: list[dict]) -> str:
-    """The README table, one row per robot.
+    """The robots table (docs/results.md, docs/robots.md), one row per robot.
 
     Each row: ``robot``, ``mass`` (kg), ``cases`` ({case: :func:`case_figures`}), ``step_us``
     (median bare MuJoCo step of its scene, same run), ``com_tol_m``.
