@@ -5,7 +5,8 @@ actuator time constant (``plant.actuators.time_constant``, default 0, 5, ..., 30
 transport delay (``plant.actuators.delay``, default 2 ms) and any further ``--set`` keys (e.g.
 ``--set plant.realism=realistic`` for the whole realistic plant; the sweep's time constant and
 delay win), on 2 worker processes. Prints a table, writes ``sweep.csv`` and ``sweep.png`` into
-``--out``, and names the largest lag at which all three still walk.
+``--out`` (default ``results/actuator-lag-sweep``; the committed copy, with its README, is
+``docs/results/actuator-lag-sweep/``), and names the largest lag at which all three still walk.
 
 "Walks": no fall, roll and pitch rms (truth, after 1 s) < 1.5 deg, and for ``trot-forward`` the
 mean forward velocity (after 2 s) within 15 % of the command (the walking criteria).

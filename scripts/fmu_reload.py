@@ -9,7 +9,8 @@ as a non-zero exit status before ``--cycles`` is reached.
 
 It imports FMPy only (not mujoco, not scalf_casadi): a process that has imported the mujoco
 Python package already holds a ``libmujoco`` with the same soname, which the plant FMU's binary
-would then share, hiding the reload behaviour of the FMU's own copy.
+would then share, hiding the reload behaviour of the FMU's own copy. A diagnostic (run by
+``tests/fmu/test_reload.py``): it prints and writes nothing but FMPy's temporary folders.
 
 Usage::
 

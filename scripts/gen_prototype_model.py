@@ -1,4 +1,4 @@
-"""Write models/scalf3/scalf3_prototype.xml from scalf3.xml: Table 1's prototype masses.
+"""Write scalf_casadi/models/scalf3/scalf3_prototype.xml from scalf3.xml: the prototype masses.
 
 Also writes ``scene_prototype.xml`` (``scene.xml`` including the prototype robot). The geometry (links, joints, ranges, actuators, sensors, sites) has one source, ``scalf3.xml``;
 this script copies it and replaces only the inertials: the trunk by a 275 kg box (Table 1,
@@ -8,7 +8,7 @@ in ``models/scalf3/README.md``, "Prototype variant").
 
 Usage: ``python scripts/gen_prototype_model.py`` (write) or ``--check`` (exit 1 if the committed
 file is stale; run by ``tests/kinematics/test_model_agreement.py``); ``--table`` prints the parts
-and the resulting inertials (the README's table).
+and the resulting inertials (the table of ``scalf_casadi/models/scalf3/README.md``).
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """The held-out CoMs and payloads of ``scalf reproduce`` under ``plant.realism = "realistic"``,
 seed 0, with the paper's estimator (our tuned defaults) against ``controller.com.method =
 "wrench"``: one line per run (fell, CoM error, convergence at the paper's band, sigma,
-payload error and position error, events and false events).
+payload error and position error, events and false events) to stdout; writes nothing. A
+diagnostic: the report's held-out rows (``scalf reproduce``) are the judged figures.
 
     PYTHONPATH=$PWD python scripts/heldout_wrench_realistic.py
 """

@@ -4,7 +4,9 @@ Runs a scenario in closed loop and, at every tick, evaluates ``leg_dynamics`` at
 frame's state with the joint and trunk angular accelerations of that same MuJoCo step (qacc)
 and without them (what the controller does), and maps the difference to a foot force
 ``J^-T d_tau`` (B axes). Also closes eq. 20 with the full model against MuJoCo's contact forces.
-Usage: ``PYTHONPATH=$PWD python scripts/leg_dynamics_budget.py [--set KEY=VALUE ...]``.
+Usage: ``PYTHONPATH=$PWD python scripts/leg_dynamics_budget.py [--set KEY=VALUE ...]``. Prints the
+force errors per foot and the neglected torque (stdout; writes nothing; quoted in
+``scalf_casadi/models/scalf3/README.md``, "Prototype variant").
 """
 
 from __future__ import annotations

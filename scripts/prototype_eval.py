@@ -4,6 +4,7 @@ Usage: ``PYTHONPATH=$PWD python scripts/prototype_eval.py [CASE ...] [--set KEY=
 prints one line per case: fall, roll / pitch rms (deg), mean velocity against the command, CoM
 estimate error (cm, against the trunk CoM and the whole robot's), payload error, and the error of
 the controller's eq. 20 vertical forces against MuJoCo's contact forces (stance feet, after 1 s).
+Writes nothing; the figures are quoted in ``scalf_casadi/models/scalf3/README.md``.
 """
 
 from __future__ import annotations

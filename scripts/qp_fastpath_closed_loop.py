@@ -3,7 +3,8 @@
 Usage: ``python scripts/qp_fastpath_closed_loop.py [SCENARIO] [DURATION]`` (default com-offset,
 3 s). Runs the scenario twice with the compiled controller, once with ``MpcProblem.solver``
 ``fast`` (the default) and once with ``daqp`` (the path before the fast path), and prints the
-largest difference of the joint torques, N m, and of the MPC forces, N (required: <= 1e-6 N m).
+largest difference of the joint torques, N m, and of the MPC forces, N (required: <= 1e-6 N m),
+to stdout; writes nothing.
 """
 
 from __future__ import annotations

@@ -1,11 +1,12 @@
-"""Run every robot's five cases (scalf_casadi.report.robots) and print the README table.
+"""Run every robot's five cases (scalf_casadi.report.robots) and print the robots table.
 
     python scripts/robots_table.py                       # hyq b1 b1-z1 go2 scalf3, 8 s runs
     python scripts/robots_table.py go2 --duration 6 --out results/robots
 
-Writes ``<out>/robots.json`` (every figure) and ``<out>/table.md``. The MPC solve time is given
-as a ratio to a bare MuJoCo step of the same robot's scene measured in the same run (the machine's
-speed varies 4-5x between days).
+Writes ``<out>/robots.json`` (every figure) and ``<out>/table.md`` (default ``results/robots``):
+the table of ``docs/results.md`` ("Other robots") and ``docs/robots.md``. The MPC solve time is
+given as a ratio to a bare MuJoCo step of the same robot's scene measured in the same run (the
+machine's speed varies 4-5x between days).
 """
 
 from __future__ import annotations

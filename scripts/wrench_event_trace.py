@@ -1,11 +1,15 @@
-"""Trace of the wrench estimator's event test in one run (diagnosis).
+"""Trace of the wrench estimator's event test in one run (a diagnostic; prints, and writes
+``--out`` if given).
 
 Usage: PYTHONPATH=$PWD python scripts/wrench_event_trace.py RUN_ID [--set K=V ...] [--out F.npz]
 
 RUN_ID: a run id of the report's plan or of scripts/wrench_subset.py's tuning draws. Records per
 tick the controller's wrench memory (WRENCH_MEMORY: cusum, suspect, e_base, ...) and the estimate
 channels (innov_z, chi2), next to the log's truth (``truth_m_pyl``: diagnosis only), and prints
-the events and the suspicions raised (time, sign, CUSUM, truth).
+the events and the suspicions raised (time, sign, CUSUM, truth). The run is the loop of
+``scalf run`` (:func:`~scalf_casadi.sim.closed_loop.run_loop` over
+:func:`~scalf_casadi.sim.backends.python_backends`) with an observer that reads the controller's
+memory after each tick. Output: stdout; ``--out``: an ``.npz`` with one array per traced signal.
 """
 
 from __future__ import annotations
@@ -16,35 +20,29 @@ import sys
 
 import numpy as np
 
-import scalf_casadi.sim.loop as loop
 from scalf_casadi.control.controller import ESTIMATE, MEMORY
 from scalf_casadi.estimation.wrench import WRENCH_MEMORY
+from scalf_casadi.sim.backends import python_backends
+from scalf_casadi.sim.closed_loop import run_loop, substeps_of
+from scalf_casadi.sim.log import RunLog
 
 
 def trace(exp, extra=()):
     cfg = dataclasses.replace(exp, overrides=(*exp.overrides, *extra)).config()
-    holder = {}
-    orig = loop.python_backends
-
-    def backends(c, backend=None):
-        plant, ctrl = orig(c, backend)
-        holder["c"] = ctrl
-        return plant, ctrl
+    plant, ctrl = python_backends(cfg)
+    substeps = substeps_of(cfg)
+    log = RunLog(capacity=int(round(cfg.duration / (substeps * cfg.plant.timestep))))
+    log.meta.update(plant_realism=bool(plant.realistic))
 
     rows = []
     ws, est_s = MEMORY.slice("wrench"), ESTIMATE.slice("wrench_innov_z")
     chi_s = ESTIMATE.slice("wrench_chi2")
 
-    def obs(plant):
-        c = holder["c"]
-        rows.append(np.concatenate([[plant.data.time], np.asarray(c._mem)[ws],
-                                    c.last_estimate[est_s], c.last_estimate[chi_s]]))
+    def obs(tick):
+        rows.append(np.concatenate([[tick.t_end], np.asarray(ctrl.mem)[ws],
+                                    tick.estimate[est_s], tick.estimate[chi_s]]))
 
-    loop.python_backends = backends
-    try:
-        log = loop.simulate(cfg, observer=obs)
-    finally:
-        loop.python_backends = orig
+    log = run_loop(cfg, plant, ctrl, log, [obs], substeps=substeps)
     a = np.array(rows)
     W = {f.name: a[:, 1 + WRENCH_MEMORY.slice(f.name).start:1 + WRENCH_MEMORY.slice(f.name).stop]
          for f in WRENCH_MEMORY.fields}

@@ -11,7 +11,9 @@ first ``--positions`` payload positions and trunk CoMs of the small-payload tuni
 held-out ones), realistic column, on every seed. Printed per mass: how often the load was
 detected, the mass error (kg and %), the payload position error, the load latency, each as
 median (worst), and the false events. It characterises where the wrench criteria (mass <= 3 %,
-position <= 3 cm, load <= 0.3 s) hold: our own figure, not a judged check.
+position <= 3 cm, load <= 0.3 s) hold: our own figure, not a judged check. Prints a Markdown
+table (stdout; writes nothing): the floor table of ``docs/wrench-evaluation.md``, "Small
+payloads".
 """
 
 from __future__ import annotations

@@ -5,7 +5,8 @@ Usage: PYTHONPATH=$PWD python scripts/wrench_loop_eval.py [tuning|judged|all]
 tuning: trot-in-place with CoM offsets away from the judged ones ([0.05, 0.04], [-0.12, 0.06]),
 realistic plant, wrench method: torque-offset calibration off / on, sigma floor. judged:
 com-offset (ideal, realistic), payload (60, 80 kg at the cabin), pendulum, paper vs wrench.
-Prints one line per run: band time (paper's 0.6 / 0.5 cm band), final error, sigma, mass, events.
+Prints one line per run: band time (paper's 0.6 / 0.5 cm band), final error, sigma, mass, events
+(stdout; writes nothing). A diagnostic; the figures it gave are quoted in ``docs/theory.md``.
 """
 
 from __future__ import annotations

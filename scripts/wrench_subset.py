@@ -10,7 +10,8 @@ SET is a named group of runs (:data:`GROUPS`), a run id of the report's plan
 Every run gets the ``--set`` overrides on top of its own. The runs go through the report's own
 machinery (:func:`~scalf_casadi.report.reproduce.run_experiment`, then the wrench checks of
 :mod:`~scalf_casadi.report.analysis`), one process per job; the kind (d) checks and a line per
-run are printed, and ``--out`` keeps the results (JSON).
+run are printed, and ``--out`` keeps the results (JSON). The tables of ``docs/wrench-evaluation.md``
+were measured with it.
 
 Tuning vs held-out (docs/wrench-evaluation.md): the ``tune-*`` groups are draws of the held-out
 generators with seeds of their own (:data:`TUNE_SEED`), disjoint from the held-out draws;
