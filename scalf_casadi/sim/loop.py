@@ -1,7 +1,7 @@
 """The closed loop: plant (MuJoCo) and controller (CasADi functions) at fixed rates.
 
-Rates (see README): the plant steps at ``plant.timestep`` (1 ms), the controller ticks at
-``controller.rate_hz`` (1 kHz, one plant step per tick by default) and solves the MPC every
+Rates (docs/theory.md, "Rates"): the plant steps at ``plant.timestep`` (1 ms), the controller
+ticks at ``controller.rate_hz`` (1 kHz, one plant step per tick by default) and solves the MPC every
 ``controller.mpc.decimation`` ticks (100 Hz) and at every touchdown. The controller reads the
 sensor frame only; ground truth goes to the log for metrics and plots.
 """

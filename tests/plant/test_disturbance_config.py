@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 
 import pytest
@@ -66,7 +67,7 @@ def test_defaults():
     assert cfg.moving_load.waypoints[0] == cfg.moving_load.waypoints[-1] == (0.0, 0.0)
     assert (cfg.moving_load.dwell, cfg.moving_load.move_time) == (5.0, 3.0)
     assert cfg.noise == C.NoiseConfig(0.0, 0.0, 0.0)
-    fields = [f.name for f in C.dataclasses.fields(C.ScenarioConfig)]
+    fields = [f.name for f in dataclasses.fields(C.ScenarioConfig)]
     assert fields.index("plant") + 1 == fields.index("payload")
 
 
