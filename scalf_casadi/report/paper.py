@@ -46,11 +46,11 @@ TABLE3_IDENTIFIED_KG = (
     (20.09, 38.45, 56.82, 75.80, 95.17),
 )
 TABLE3_BOUND_PCT = 12.0
-"""Text: "the biggest error is 12.23 %" (Table 3's 52.66 / 60 kg); the issue's bound: 12 %."""
+"""Text: "the biggest error is 12.23 %" (Table 3's 52.66 / 60 kg); our bound: 12 %."""
 TABLE3_MOST_PCT = 8.0
 """Text: "The errors between the estimated mass and the real mass are mostly within 8%"."""
 DETECTION_DELAY_S = 1.0
-"""The issue's requirement: load detected within 1 s of loading (the paper gives no number)."""
+"""Our requirement: load detected within 1 s of loading (the paper gives no number)."""
 
 
 def table3_error_pct() -> tuple[tuple[float, ...], ...]:

@@ -142,7 +142,7 @@ def analyze_va(g: Group) -> dict:
         dw, dwo = fig6["drift_mps"]["with"], fig6["drift_mps"]["without"]
         checks.append(_check("V-A", "velocity drift drops with adaptation (mean drift speed in "
                              "place, distance / trotting time: a run that falls counts until "
-                             "its fall)", "(issue: drops clearly)",
+                             "its fall)", "(ours: drops clearly)",
                              f"{_ms(dw, '.3f', ' m/s')} with, {_ms(dwo, '.3f', ' m/s')} without",
                              _fin(dw["worst"]) and _fin(dwo["median"])
                              and dw["worst"] < dwo["median"], "c"))
