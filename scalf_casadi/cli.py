@@ -653,7 +653,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--quiet", action="store_true", help="no progress bar or status lines")
     s.set_defaults(func=_cmd_sweep)
 
-    s = sub.add_parser("robustness", help="robustness: 10-minute soak and seeded pendulum pushes")
+    s = sub.add_parser("robustness", help="the robustness campaign: a 10-minute soak and "
+                       "seeded pendulum pushes")
     s.add_argument("--out", metavar="DIR", default="results/robustness",
                    help="output folder (default results/robustness)")
     s.add_argument("--soak", type=float, default=600.0, metavar="S",
