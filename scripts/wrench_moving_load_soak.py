@@ -1,4 +1,4 @@
-"""Issue 9's 10-minute trot with the moving load: zero false events (wrench estimator).
+"""The 10-minute trot with the moving load: zero false events (wrench estimator).
 
 The V-D scenario (``moving-load``: a 50 kg load driven over the trunk, trotting at 0.2 m/s)
 under ``plant.realism = "realistic"`` with ``controller.com.method = "wrench"``, the waypoints
@@ -20,7 +20,7 @@ from scalf_casadi.sim.loop import simulate
 from scalf_casadi.sim.metrics import compute_metrics
 
 LOOP = ((0.0, 0.0), (0.4, 0.0), (0.4, 0.2), (-0.3, 0.2), (-0.3, -0.2))
-"""O-1-2-3-4 (the default waypoints of config.py without the closing O), B, m."""
+"""O-1-2-3-4 (the default waypoints of config/disturbances.py without the closing O), B, m."""
 
 
 def main(duration: float = 600.0, seed: int = 0) -> dict:
