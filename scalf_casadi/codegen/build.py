@@ -115,16 +115,23 @@ def generate_c(name: str, functions: list[ca.Function], out_dir: Path) -> tuple[
     return out_dir / f"{name}.c", out_dir / f"{name}.h"
 
 
-def _digest(c_text: str, opts: CompileOptions) -> str:
+def _digest(c_text: str, opts: CompileOptions, sources: dict[str, str] | None = None) -> str:
     h = hashlib.sha256()
     h.update(c_text.encode())
+    for fname in sorted(sources or {}):
+        h.update(fname.encode() + b"\0" + sources[fname].encode() + b"\0")
     h.update(json.dumps([opts.cc, opts.flags(), solver_link_flags(), ca.__version__]).encode())
     return h.hexdigest()[:16]
 
 
 def build_library(name: str, functions: list[ca.Function],
-                  opts: CompileOptions | None = None) -> Path:
+                  opts: CompileOptions | None = None, *, sources: dict[str, str] | None = None,
+                  c_name: str | None = None) -> Path:
     """Generate, compile (if the hash is new) and return the path of ``lib<name>.so``.
+
+    ``sources``: more files of the library (name -> text, part of the hash), written beside the
+    generated C; the ``.c`` ones are compiled into the library with it (the C tick). ``c_name``:
+    the generated C file's name (default ``name``).
 
     Raises:
         CompilerNotFound: no C compiler on PATH.
@@ -134,8 +141,8 @@ def build_library(name: str, functions: list[ca.Function],
     if shutil.which(opts.cc) is None:
         raise CompilerNotFound(f"C compiler {opts.cc!r} not found")
     with tempfile.TemporaryDirectory() as tmp:
-        c_file, h_file = generate_c(name, functions, Path(tmp))
-        digest = _digest(c_file.read_text(), opts)
+        c_file, h_file = generate_c(c_name or name, functions, Path(tmp))
+        digest = _digest(c_file.read_text(), opts, sources)
         folder = BUILD_DIR / f"{name}-{digest}"
         lib = folder / f"lib{name}.so"
         manifest = folder / "manifest.json"
@@ -151,9 +158,12 @@ def build_library(name: str, functions: list[ca.Function],
                 return lib
             shutil.copy(c_file, folder / c_file.name)
             shutil.copy(h_file, folder / h_file.name)
+            for fname, text in (sources or {}).items():
+                (folder / fname).write_text(text)
+            extra_c = [str(folder / f) for f in sorted(sources or {}) if f.endswith(".c")]
             tmp_lib = f"{lib}.{os.getpid()}.tmp"
-            cmd = [opts.cc, *opts.flags(), str(folder / f"{name}.c"), "-o", tmp_lib,
-                   *solver_link_flags()]
+            cmd = [opts.cc, *opts.flags(), f"-I{folder}", str(folder / c_file.name), *extra_c,
+                   "-o", tmp_lib, *solver_link_flags()]
             proc = subprocess.run(cmd, capture_output=True, text=True)
             if proc.returncode != 0:
                 raise RuntimeError(f"compiling {name} failed:\n{' '.join(cmd)}\n"
@@ -273,21 +283,33 @@ class CompiledFunction:
 
 
 def load_functions(name: str, functions: list[ca.Function],
-                   opts: CompileOptions | None = None) -> dict[str, CompiledFunction]:
-    """Build (or reuse) the library of ``functions`` and return callables by function name
-    (each call returns new callables with buffers of their own)."""
+                   opts: CompileOptions | None = None, *, sources: dict[str, str] | None = None,
+                   c_name: str | None = None) -> dict[str, CompiledFunction]:
+    """Build (or reuse) the library of ``functions`` (and ``sources``, see
+    :func:`build_library`) and return callables by function name (each call returns new
+    callables with buffers of their own)."""
+    return {f.name(): CompiledFunction(lib, f)
+            for lib in [load_library(name, functions, opts, sources=sources, c_name=c_name)]
+            for f in functions}
+
+
+def load_library(name: str, functions: list[ca.Function], opts: CompileOptions | None = None,
+                 *, sources: dict[str, str] | None = None,
+                 c_name: str | None = None) -> ctypes.CDLL:
+    """:func:`build_library` (remembered per process), loaded through ctypes."""
     opts = opts or CompileOptions()
-    key = (name, tuple(id(f) for f in functions), opts, str(BUILD_DIR))
+    src_key = tuple(sorted((sources or {}).items()))
+    key = (name, tuple(id(f) for f in functions), opts, str(BUILD_DIR), src_key, c_name)
     hit = _LIBRARIES.get(key)
     if hit is None or not hit[0].is_file():
         # The same Function objects (a process-level cache of the controller's graphs) give
         # the same library: skip generating 1 MB of C again only to hash it.
-        hit = (build_library(name, functions, opts), tuple(functions))
+        hit = (build_library(name, functions, opts, sources=sources, c_name=c_name),
+               tuple(functions))
         _LIBRARIES[key] = hit
         while len(_LIBRARIES) > MAX_CACHED_LIBRARIES:
             _LIBRARIES.pop(next(iter(_LIBRARIES)))
-    lib = ctypes.CDLL(str(hit[0]))
-    return {f.name(): CompiledFunction(lib, f) for f in functions}
+    return ctypes.CDLL(str(hit[0]))
 
 
 MAX_CACHED_LIBRARIES = 16

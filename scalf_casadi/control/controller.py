@@ -1019,12 +1019,14 @@ class Controller:
         self._chained = self._chain()
 
     def _load(self, backend: str, loader: FunctionLoader | None) -> list:
+        self._tick = None
         if backend == "compiled":
             if loader is None:
                 raise ValueError("the 'compiled' backend needs a loader: build the controller "
                                  "with scalf_casadi.sim.backends.build_controller")
             try:
                 fns = loader("scalf_controller", self.functions)
+                self._tick = fns.get("scalf_step")
                 return [fns[n] for n in self.FUNCTION_NAMES]
             except BackendUnavailable as e:
                 warnings.warn(f"{e}: running the controller on CasADi's virtual machine",
@@ -1035,33 +1037,20 @@ class Controller:
         return [VmFunction(f) for f in self.functions]
 
     def _chain(self) -> bool:
-        """Chain the buffers of compiled functions (sense's outputs are the MPC's and actuate's
-        inputs, actuate's new memory is sense's memory input; the parameters are copied in once).
-        Returns whether the functions allow it (else :meth:`step` calls them one by one)."""
-        fns = (self._sense, self._mpc, self._actuate)
-        if not all(hasattr(f, "bind_input") for f in fns):
+        """Run every tick as the C tick's one ``scalf_step`` (the loader's ``"scalf_step"``,
+        see :data:`FunctionLoader`): the parameter vectors and the memory become views of its
+        context (copied in once). Returns whether the loader gave one (else :meth:`step` calls
+        the three functions one by one, with the same rules)."""
+        tick = self._tick
+        if tick is None or not hasattr(tick, "raw_call"):
             return False
-        sense, mpc, act = fns
-        # sense (mem, sensors, command, params) -> (mem1, mpc_in, due, aux, est)
-        # mpc_step (mpc_in, mpc_params) -> (u0, u_all, status)
-        # actuate (mem1, aux, u0, solved, params) -> (mem_next, tau)
-        act.bind_input(0, sense.outputs[0])
-        act.bind_input(1, sense.outputs[3])
-        mpc.bind_input(0, sense.outputs[1])
-        act.bind_output(0, sense.inputs[0])
-        act.bind_input(4, sense.inputs[3])
-        sense.inputs[0][:] = self._mem
-        self._mem = sense.inputs[0]
-        sense.inputs[3][:] = self._params
-        self._params = sense.inputs[3]
-        mpc.inputs[1][:] = self.mpc_params
-        self.mpc_params = mpc.inputs[1]
-        self._io = (sense.inputs[1], sense.inputs[2], sense.outputs[2], sense.outputs[4],
-                    act.inputs[2], act.inputs[3], mpc.outputs[0], mpc.outputs[2], act.outputs[1])
-        self._sense_fn, self._sense_ptrs = sense.raw_call
-        self._actuate_fn, self._actuate_ptrs = act.raw_call
-        self._u0_set = True  # zero u0 and solved before the first tick
-        self.last_estimate = sense.outputs[4]
+        tick.params[:] = self._params
+        tick.mpc_params[:] = self.mpc_params
+        tick.mem[:] = self._mem
+        self._params, self.mpc_params, self._mem = tick.params, tick.mpc_params, tick.mem
+        self.last_estimate = tick.estimate
+        self._tick_fn, self._tick_args = tick.raw_call
+        self._tick_io = (tick.sensors, tick.command, tick.tau, tick.status, tick.mpc_input)
         self.step = self._step_chained  # the hot path without the dispatch (same signature)
         return True
 
@@ -1117,37 +1106,28 @@ class Controller:
         return tau.copy()
 
     def _step_chained(self, sensors: np.ndarray, command: np.ndarray) -> np.ndarray:
-        """:meth:`step` on chained buffers: the same calls on the same values, no copies
-        between the functions; ``last_estimate`` is then the estimate buffer itself."""
-        s_in, c_in, due, est, u0, solved, u_out, status, tau = self._io
+        """:meth:`step` as one call of the C tick (``scalf_step``: the same rules on the same
+        values); ``last_estimate`` and ``last_mpc_input`` are then the context's buffers."""
+        s_in, c_in, tau, status, mpc_input = self._tick_io
         s_in[:] = sensors
         c_in[:] = command
-        if self._sense_fn(*self._sense_ptrs):
-            raise RuntimeError("controller_sense returned an error")
-        if due[0] > 0.5:
-            self.last_mpc_input = self._sense.outputs[1]
-            t0 = time.perf_counter()
-            self._mpc.call()
-            self.last_solve_s = time.perf_counter() - t0
-            self.last_status = int(status[0])
-            if self._fail_next_solve:  # fault injection (tests, issue 5): as if the QP failed
-                self.last_status, self._fail_next_solve = FORCED_FAILURE, False
-            solved[0] = 1.0 if self.last_status == 0 else -1.0
-            u0[:] = u_out
-            self._u0_set = True
+        rc = self._tick_fn(*self._tick_args)
+        if rc:
+            raise RuntimeError(f"scalf_step returned {rc}")
+        if status.mpc_due:
+            self.last_mpc_input = mpc_input
+            self.last_solve_s = status.mpc_s
+            self.last_status = status.mpc_status
         else:
             self.last_solve_s = None
-            if self._u0_set:
-                solved[0] = 0.0
-                u0[:] = 0.0
-                self._u0_set = False
-        if self._actuate_fn(*self._actuate_ptrs):
-            raise RuntimeError("controller_actuate returned an error")
         return tau.copy()
 
     def inject_qp_failure(self) -> None:
         """Make the next MPC solve report a failure (fault-injection tests)."""
-        self._fail_next_solve = True
+        if self._chained:
+            self._tick.inject_qp_failure()
+        else:
+            self._fail_next_solve = True
 
     def memory(self) -> dict:
         """The memory by name (copies), for logs."""

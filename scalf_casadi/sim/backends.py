@@ -9,18 +9,23 @@ ctypes) into :class:`~scalf_casadi.control.controller.Controller`.
 from __future__ import annotations
 
 from scalf_casadi.codegen.build import CompilerNotFound, load_functions
+from scalf_casadi.codegen.tick import TICK_LIBRARY, load_tick
 from scalf_casadi.config import ScenarioConfig
 from scalf_casadi.control.controller import BackendUnavailable, Controller, ControllerProblem
 from scalf_casadi.plant.scalf3 import Scalf3Plant
 
 
 def compiled_loader(name: str, functions: list) -> dict:
-    """The controller's :data:`~scalf_casadi.control.controller.FunctionLoader` for generated C.
+    """The controller's :data:`~scalf_casadi.control.controller.FunctionLoader` for generated C:
+    the controller's library holds the C tick too (``scalf_step``, ``codegen/tick.py``), which
+    the controller then calls once per tick.
 
     Raises:
         BackendUnavailable: no C compiler.
     """
     try:
+        if name == TICK_LIBRARY:
+            return load_tick(functions)
         return load_functions(name, functions)
     except CompilerNotFound as e:
         raise BackendUnavailable(str(e)) from e
