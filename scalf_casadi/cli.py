@@ -25,10 +25,10 @@ cosim``.
     The FMUs and the FMPy co-simulation (``cli_fmu.py``): the controller-FMU doStep time and the
     co-simulation real-time factor; FMI 2.0 / 3.0 FMUs into ``build/fmu-<hash>/``.
 ``scalf codegen [--out DIR] [--scenario NAME] [--set KEY=VALUE]... [--opt LEVEL] [--no-build]``
-    Export the MPC step (and the controller) as a self-contained C folder
-    (``codegen/export.py``; default ``build/codegen-<hash>/``, reused while the hash holds) with
-    an example input recorded from a short closed-loop trot of NAME (``trot-forward``), then
-    build it with ``make`` and check that ``./main`` prints the expected forces.
+    Export the controller of NAME (``trot-forward``) as a self-contained C folder with a tick API
+    (``codegen/export.py``; default ``build/codegen-<hash>/``, reused while the hash holds) and
+    ticks recorded from the Python controller in a closed-loop pendulum impact, then build it
+    with ``make`` and run ``make check`` (``scalf_step`` over the recorded ticks).
 ``scalf plot LOG.npz|RUN_DIR [--out DIR]``
     Re-plot a saved log (into the log's folder by default), also the log of an unfinished run
     (its ``log.npz.parts/``).
@@ -378,41 +378,27 @@ def _cmd_bench_solvers(args: argparse.Namespace) -> int:
 
 
 CODEGEN_SCENARIO = "trot-forward"
-CODEGEN_TROT_S = 1.0
-"""The C example's input is the last MPC solve of this much trot after the stand, s."""
 
 
 def _cmd_codegen(args: argparse.Namespace) -> int:
     from scalf_casadi.codegen.build import CompilerNotFound
-    from scalf_casadi.codegen.export import (
-        EXAMPLE_INPUT,
-        EXPECTED_OUTPUT,
-        ExampleCase,
-        ExportError,
-        build_export,
-        export_codegen,
-    )
+    from scalf_casadi.codegen.export import ExportError, build_export, export_codegen
     from scalf_casadi.control.controller import Controller, ControllerProblem
+    from scalf_casadi.sim.tick_record import check_scenario, record_ticks
 
     cfg = load_scenario(args.scenario, args.set or [])
-    cfg = load_scenario(args.scenario, [*(args.set or []), "duration="
-                                        f"{cfg.controller.gait.stand_time + CODEGEN_TROT_S!r}"])
+    check_cfg = check_scenario(cfg)
     out = _prepare_out_dir(Path(args.out)) if args.out else None
     ctl = Controller(ControllerProblem.from_scenario(cfg), backend="casadi")
 
-    def example() -> ExampleCase:
-        from scalf_casadi.sim.record import record_mpc_inputs
-
-        rec = record_mpc_inputs(cfg, backend="casadi")
-        if rec.fell or not len(rec):
-            raise RunFailure(f"the example run of {cfg.name} "
-                             f"{'fell' if rec.fell else 'made no MPC solve'}")
-        return ExampleCase(rec.inputs[-1], rec.params,
-                           f"scenario {cfg.name}, the MPC solve at t = {rec.times[-1]:.3f} s of "
-                           "a closed-loop run (controller on CasADi's virtual machine)")
+    def recording():
+        rec = record_ticks(check_cfg, backend="casadi")
+        if rec.fell:
+            raise RunFailure(f"the check's run ({rec.provenance}) fell")
+        return rec
 
     try:
-        res = export_codegen(ctl, example, to_toml(cfg), out, opt_level=f"-{args.opt}")
+        res = export_codegen(ctl, recording, to_toml(check_cfg), out, opt_level=f"-{args.opt}")
     except ExportError as e:
         raise UsageError(str(e)) from None
     print(f"{'up to date' if res.reused else 'wrote'}: {res.folder}/ (hash {res.digest})")
@@ -425,9 +411,7 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
         return 0
     except RuntimeError as e:
         raise RunFailure(f"building or checking {res.folder} failed: {_one_line(e)}") from None
-    print(f"make: {rep.seconds:.1f} s; ./main {EXAMPLE_INPUT} {EXPECTED_OUTPUT}: max |difference| "
-          f"{rep.max_error_n:.3g} N")
-    print(rep.example_output.rstrip())
+    print(f"make: {rep.seconds:.1f} s; make check: {rep.check_line}")
     return 0
 
 
@@ -605,8 +589,8 @@ def _parser() -> argparse.ArgumentParser:
                    "build folder: $SCALF_BUILD_DIR, build/ of a source checkout or the user "
                    "cache)")
     s.add_argument("--scenario", default=CODEGEN_SCENARIO, metavar="NAME",
-                   help=f"scenario the example input is recorded from (default "
-                   f"{CODEGEN_SCENARIO})")
+                   help=f"scenario whose controller is exported (default {CODEGEN_SCENARIO}); "
+                   "the check's ticks are recorded with it in a pendulum-impact run")
     s.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
     s.add_argument("--opt", default="O2", choices=["O0", "O1", "O2", "O3", "Os"],
                    help="the Makefile's optimisation level (default O2)")

@@ -14,11 +14,13 @@ solves: friction and force bounds active).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
+from scalf_casadi.codegen.tick import TickRecording
 from scalf_casadi.config import PendulumImpact, ScenarioConfig, load_scenario
+from scalf_casadi.model.state import MPC_INPUT
 from scalf_casadi.sim.closed_loop import Tick, run_loop
 
 CHECK_SCENARIO = "pendulum"
@@ -30,42 +32,17 @@ CHECK_NAN_FRAME_S = 0.9
 """Time of the one frame of NaN in every sensor, s (trot under way, before the impact)."""
 
 
-@dataclass(frozen=True)
-class TickRecording:
-    """The ticks of one closed-loop run.
-
-    Attributes:
-        scenario: scenario name and what was changed, one line.
-        sensors: (n, SENSORS.size) the frame the controller read at each tick (NaN injected).
-        command: (n, COMMAND.size) the command of each tick.
-        tau: (n, 12) the controller's torques, N m.
-        solved: (n,) 1 where the MPC was solved at that tick.
-        mpc_inputs: (number of solves, MPC_INPUT.size) the input of each solve, in order.
-        mpc_params: (MPC_PARAMS.size,) of the run.
-        fell: whether the run fell (it then stopped early).
-    """
-
-    scenario: str
-    sensors: np.ndarray
-    command: np.ndarray
-    tau: np.ndarray
-    solved: np.ndarray
-    mpc_inputs: np.ndarray
-    mpc_params: np.ndarray
-    fell: bool
-
-    def __len__(self) -> int:
-        return len(self.tau)
-
-
-def check_scenario(overrides: list[str] | None = None) -> ScenarioConfig:
-    """The scenario of the C tick's check (see the module docstring)."""
+def check_scenario(controller_of: ScenarioConfig | None = None) -> ScenarioConfig:
+    """The scenario of the C tick's check (see the module docstring), with the robot and the
+    controller section of ``controller_of`` (the exported controller's scenario) if given."""
     cfg = load_scenario(CHECK_SCENARIO, [f"duration={CHECK_DURATION_S!r}",
                                          f"faults.nan_burst_start={CHECK_NAN_FRAME_S!r}",
-                                         "faults.nan_burst_duration=0.0005",
-                                         *(overrides or [])])
-    return replace(cfg, pendulum=replace(cfg.pendulum, impacts=(
+                                         "faults.nan_burst_duration=0.0005"])
+    cfg = replace(cfg, pendulum=replace(cfg.pendulum, impacts=(
         PendulumImpact(time=CHECK_RELEASE_S, direction="left"),)))
+    if controller_of is not None:
+        cfg = replace(cfg, robot=controller_of.robot, controller=controller_of.controller)
+    return cfg
 
 
 def record_ticks(cfg: ScenarioConfig, backend: str = "casadi") -> TickRecording:
@@ -73,6 +50,8 @@ def record_ticks(cfg: ScenarioConfig, backend: str = "casadi") -> TickRecording:
     from scalf_casadi.sim.backends import python_backends
 
     plant, ctl = python_backends(cfg, backend)
+    params, mpc_params, memory0 = (np.array(v, dtype=float)
+                                   for v in (ctl.params, ctl.mpc_params, ctl.mem))
     sensors, command, tau, solved, inputs = [], [], [], [], []
 
     def record(tick: Tick) -> None:
@@ -87,8 +66,9 @@ def record_ticks(cfg: ScenarioConfig, backend: str = "casadi") -> TickRecording:
     run_loop(cfg, plant, ctl, observers=[record], meta=meta)
     impacts = ", ".join(f"{i.direction} release {i.time:g} s" for i in cfg.pendulum.impacts)
     return TickRecording(
-        scenario=(f"scenario {cfg.name}, {cfg.duration:g} s, NaN burst at "
+        provenance=(f"scenario {cfg.name}, {cfg.duration:g} s, NaN burst at "
                   f"{cfg.faults.nan_burst_start:g} s{', pendulum ' + impacts if impacts else ''}"),
         sensors=np.array(sensors), command=np.array(command), tau=np.array(tau),
-        solved=np.array(solved, dtype=int), mpc_inputs=np.array(inputs),
-        mpc_params=np.array(ctl.mpc_params, dtype=float), fell=bool(meta["fell"]))
+        solved=np.array(solved, dtype=int),
+        mpc_inputs=np.array(inputs).reshape(-1, MPC_INPUT.size), params=params,
+        mpc_params=mpc_params, memory0=memory0, fell=bool(meta["fell"]))
