@@ -6,8 +6,9 @@ shared checks, ``model.h``), ``fmu/<name>/model.c`` (the model) and a generated 
 variable table (:mod:`scalf_casadi.fmu.variables`).
 
 * Controller (``scalf3_controller``): the three CasADi functions of the tick, generated to C by
-  :func:`scalf_casadi.codegen.build.generate_c` (the same C the Python loop runs), DAQP linked
-  statically from the casadi wheel; no Python at run time.
+  :func:`scalf_casadi.codegen.build.generate_c` (the same C the Python loop runs), called by the
+  C tick ``scalf_step`` (``codegen/templates/scalf_controller.c.in``, the rules once), DAQP
+  linked statically from the casadi wheel; no Python at run time.
 * Plant (``scalf3_plant``): MuJoCo (``libmujoco.so`` of the mujoco wheel, copied next to the
   binary, found through ``rpath=$ORIGIN``) with the MJCF scene under ``resources/``.
 
@@ -170,6 +171,7 @@ def build_plant_fmu(cfg: PlantConfig | ScenarioConfig, fmi_version: int = 2,
 
 
 def _controller_recipe(cfg: ControllerConfig, robot: RobotDescription | None = None) -> _Recipe:
+    from scalf_casadi.codegen.tick import tick_sources
     from scalf_casadi.control.controller import Controller, ControllerProblem, initial_memory
     from scalf_casadi.kinematics.robot import load_robot
 
@@ -208,7 +210,10 @@ def _controller_recipe(cfg: ControllerConfig, robot: RobotDescription | None = N
     return _Recipe(
         identifier=table.identifier, table=table, model_dir="controller",
         config_extra="\n".join(lines),
-        sources={f"{GENERATED_NAME}.c": code_c, f"{GENERATED_NAME}.h": code_h},
+        # the C tick (scalf_step), the same template the folder of scalf codegen and the
+        # Python controller's library compile; the FMU sets the vectors (SCALF_NO_DEFAULTS)
+        sources={f"{GENERATED_NAME}.c": code_c, f"{GENERATED_NAME}.h": code_h,
+                 **tick_sources(ctrl.functions, defaults=False)},
         cached_units=(f"{GENERATED_NAME}.c",),
         include_dirs=(CASADI_DIR / "include",),
         link=tuple(solver_link_flags()),

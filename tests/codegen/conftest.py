@@ -1,8 +1,9 @@
-"""Shared fixtures: MPC inputs recorded from a short closed-loop trot, and one exported folder.
+"""Shared fixtures: MPC inputs recorded from a short closed-loop trot, the ticks of the C tick's
+check, and one exported folder.
 
-The exported folder is built once per session with ``make OPT=-O1`` (about 5 s on two cores
-instead of about 40 s at the Makefile's default -O2; the C is the same, only the compiler's
-effort differs), in a temporary folder outside the repository.
+The exported folder is written once per session and built once natively with ``make OPT=-O1``
+(the C is the same as at the Makefile's default -O2, only the compiler's effort differs), in a
+temporary folder outside the repository; the cross and sanitizer builds copy it.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import time
 import numpy as np
 import pytest
 
-from scalf_casadi.codegen.export import ExampleCase, export_codegen
+from scalf_casadi.codegen.export import export_codegen
 from scalf_casadi.config import load_scenario, to_toml
 from scalf_casadi.control.controller import Controller, ControllerProblem
 
@@ -54,15 +55,27 @@ def compared_inputs(recorded):
 
 
 @pytest.fixture(scope="session")
-def example_case(recorded):
-    return ExampleCase(recorded.inputs[-1], recorded.params,
-                       f"scenario {SCENARIO}, t = {recorded.times[-1]:.3f} s (test)")
+def check_cfg(trot_cfg):
+    """The check's closed loop (pendulum impact, NaN frame) with trot-forward's controller."""
+    from scalf_casadi.sim.tick_record import check_scenario
+
+    return check_scenario(trot_cfg)
 
 
 @pytest.fixture(scope="session")
-def exported(tmp_path_factory, controller, example_case, trot_cfg):
+def tick_recording(check_cfg):
+    """Every tick of the check's run, the controller on the virtual machine."""
+    from scalf_casadi.sim.tick_record import record_ticks
+
+    rec = record_ticks(check_cfg, backend="casadi")
+    assert not rec.fell and len(rec) >= 2000
+    return rec
+
+
+@pytest.fixture(scope="session")
+def exported(tmp_path_factory, controller, tick_recording, check_cfg):
     """An exported folder, written by ``export_codegen`` (not built)."""
-    res = export_codegen(controller, lambda: example_case, to_toml(trot_cfg),
+    res = export_codegen(controller, lambda: tick_recording, to_toml(check_cfg),
                          root=tmp_path_factory.mktemp("export"))
     assert not res.reused
     return res
@@ -75,7 +88,7 @@ def deployed(tmp_path_factory, exported):
     The environment holds only ``PATH=/usr/bin:/bin``: no Python, no casadi, no virtualenv.
     Returns (folder, seconds of make, make's output).
     """
-    dest = tmp_path_factory.mktemp("deploy") / "scalf_mpc"
+    dest = tmp_path_factory.mktemp("deploy") / "scalf_controller"
     shutil.copytree(exported.folder, dest)
     if shutil.which("make") is None or shutil.which("cc") is None:
         pytest.fail("make and a C compiler are part of the set-up (README)")

@@ -1,12 +1,10 @@
 /* Controller FMU model: the whole tick of scalf_casadi.control.controller.Controller in C.
  *
- * One tick (dt = controller_params.dt, 1 ms):
- *   controller_sense(mem, sensors, command, params) -> mem1, mpc_input, due, aux, estimate
- *   if due > 0.5: mpc_step(mpc_input, mpc_params) -> u0, u_all, status;
- *                 solved = status == 0 ? 1 : -1 (failed: the static fallback), else solved = 0
- *   controller_actuate(mem1, aux, u0, solved, params) -> mem, tau
- * The three functions are CasADi-generated C (controller_code.c, DAQP linked statically),
- * the same code the Python loop runs. doStep(h) runs h / dt ticks on the held inputs.
+ * One tick (dt = controller_params.dt, 1 ms) is scalf_step of the C tick API
+ * (scalf_controller.h / scalf_controller.c, copied from scalf_casadi's codegen templates): the
+ * rules between the three CasADi-generated functions (controller_code.c, the same code the
+ * Python loop runs) live there once. doStep(h) runs h / dt ticks on the held inputs; the
+ * parameters are the FMU's, handed to the tick at every doStep.
  */
 #define CONTROLLER_TABLES
 #include "model.h"
@@ -16,34 +14,12 @@
 #include <string.h>
 
 #include "controller_code.h"
+#include "scalf_controller.h"
 
 typedef struct {
-    double mem[N_MEMORY];
-    double mem1[N_MEMORY];
-    double mpc_input[N_MPC_INPUT];
-    double aux[N_AUX];
-    double u0[N_U0];
-    double u_all[N_U_ALL];
-    double zero_u[N_U0];
-    double due, status, solved;
-    const casadi_real** arg;
-    casadi_real** res;
-    casadi_int* iw;
-    casadi_real* w;
-    int mem_sense, mem_mpc, mem_actuate;
+    scalf_ctx ctx; /* the tick's whole state and work (fixed size) */
     double ticks, solves, last_status;
 } Controller;
-
-typedef int (*work_fn)(casadi_int*, casadi_int*, casadi_int*, casadi_int*);
-
-static void grow(casadi_int* a, casadi_int* r, casadi_int* iw, casadi_int* w, work_fn f) {
-    casadi_int sa, sr, si, sw;
-    f(&sa, &sr, &si, &sw);
-    if (sa > *a) *a = sa;
-    if (sr > *r) *r = sr;
-    if (si > *iw) *iw = si;
-    if (sw > *w) *w = sw;
-}
 
 /* The generated functions' dense sizes must be those config.h was generated with. */
 static int check_dense(ModelInstance* inst, const char* fn, const char* what, casadi_int i,
@@ -95,32 +71,20 @@ static int check_sizes(ModelInstance* inst) {
 
 ModelStatus model_instantiate(ModelInstance* inst) {
     Controller* c;
-    casadi_int n_arg = 0, n_res = 0, n_iw = 0, n_w = 0;
     if (check_sizes(inst)) return MODEL_ERROR;
+    if (N_CONTROLLER_PARAMS != SCALF_CTRL_PARAMS_SIZE || N_MPC_PARAMS != SCALF_MPC_PARAMS_SIZE ||
+        N_MEMORY != SCALF_MEMORY_SIZE || N_ESTIMATE != SCALF_ESTIMATE_SIZE ||
+        N_SENSORS != SCALF_SENSORS_SIZE || N_ACTUATORS != SCALF_N_TORQUES) {
+        log_error(inst, "config.h and scalf_layout.h differ: sources out of sync");
+        return MODEL_ERROR;
+    }
     c = (Controller*)calloc(1, sizeof(Controller));
     if (!c) {
         log_error(inst, "out of memory");
         return MODEL_ERROR;
     }
-    grow(&n_arg, &n_res, &n_iw, &n_w, controller_sense_work);
-    grow(&n_arg, &n_res, &n_iw, &n_w, mpc_step_work);
-    grow(&n_arg, &n_res, &n_iw, &n_w, controller_actuate_work);
-    c->arg = (const casadi_real**)calloc((size_t)n_arg + 1, sizeof(casadi_real*));
-    c->res = (casadi_real**)calloc((size_t)n_res + 1, sizeof(casadi_real*));
-    c->iw = (casadi_int*)calloc((size_t)n_iw + 1, sizeof(casadi_int));
-    c->w = (casadi_real*)calloc((size_t)n_w + 1, sizeof(casadi_real));
     inst->model = c;
-    if (!c->arg || !c->res || !c->iw || !c->w) {
-        log_error(inst, "out of memory");
-        return MODEL_ERROR;
-    }
-    controller_sense_incref();
-    mpc_step_incref();
-    controller_actuate_incref();
-    c->mem_sense = controller_sense_checkout();
-    c->mem_mpc = mpc_step_checkout();
-    c->mem_actuate = controller_actuate_checkout();
-    if (c->mem_sense < 0 || c->mem_mpc < 0 || c->mem_actuate < 0) {
+    if (scalf_init(&c->ctx)) {
         log_error(inst, "could not check out the generated functions' memory");
         return MODEL_ERROR;
     }
@@ -130,25 +94,15 @@ ModelStatus model_instantiate(ModelInstance* inst) {
 void model_free(ModelInstance* inst) {
     Controller* c = (Controller*)inst->model;
     if (!c) return;
-    if (c->arg && c->res && c->iw && c->w) {
-        controller_sense_release(c->mem_sense);
-        mpc_step_release(c->mem_mpc);
-        controller_actuate_release(c->mem_actuate);
-        controller_sense_decref();
-        mpc_step_decref();
-        controller_actuate_decref();
-    }
-    free((void*)c->arg);
-    free(c->res);
-    free(c->iw);
-    free(c->w);
+    scalf_release(&c->ctx);
     free(c);
     inst->model = NULL;
 }
 
 static void write_status(ModelInstance* inst, Controller* c) {
     double* s = inst->v + VR_STATUS;
-    memcpy(s + STATUS_FORCES, c->mem + MEMORY_FORCES, sizeof(double) * N_STATUS_FORCES);
+    memcpy(s + STATUS_FORCES, scalf_memory(&c->ctx) + MEMORY_FORCES,
+           sizeof(double) * N_STATUS_FORCES);
     s[STATUS_MPC_STATUS] = c->last_status;
     s[STATUS_MPC_SOLVES] = c->solves;
     s[STATUS_TICKS] = c->ticks;
@@ -156,10 +110,11 @@ static void write_status(ModelInstance* inst, Controller* c) {
 
 ModelStatus model_initialize(ModelInstance* inst) {
     Controller* c = (Controller*)inst->model;
+    double* mem = scalf_memory(&c->ctx);
     int k;
-    memcpy(c->mem, MEMORY_INIT, sizeof c->mem);
+    memcpy(mem, MEMORY_INIT, sizeof(double) * N_MEMORY);
     for (k = 0; k < N_MEMORY_FROM_PARAMS; k++)
-        c->mem[MEMORY_FROM_PARAMS[k][0]] = inst->v[MEMORY_FROM_PARAMS[k][1]];
+        mem[MEMORY_FROM_PARAMS[k][0]] = inst->v[MEMORY_FROM_PARAMS[k][1]];
     c->ticks = 0;
     c->solves = 0;
     c->last_status = -1;
@@ -171,7 +126,7 @@ ModelStatus model_initialize(ModelInstance* inst) {
 
 ModelStatus model_reset(ModelInstance* inst) {
     Controller* c = (Controller*)inst->model;
-    memset(c->mem, 0, sizeof c->mem);
+    memset(scalf_memory(&c->ctx), 0, sizeof(double) * N_MEMORY);
     c->ticks = c->solves = 0;
     c->last_status = -1;
     return MODEL_OK;
@@ -179,51 +134,17 @@ ModelStatus model_reset(ModelInstance* inst) {
 
 static ModelStatus tick(ModelInstance* inst, Controller* c) {
     double* v = inst->v;
-    const double* params = v + VR_CONTROLLER_PARAMS;
-    const double* u;
-    int k;
-
-    c->arg[0] = c->mem;
-    c->arg[1] = v + VR_SENSORS;
-    c->arg[2] = v + VR_COMMAND;
-    c->arg[3] = params;
-    c->res[0] = c->mem1;
-    c->res[1] = c->mpc_input;
-    c->res[2] = &c->due;
-    c->res[3] = c->aux;
-    c->res[4] = v + VR_ESTIMATE;
-    if (controller_sense(c->arg, c->res, c->iw, c->w, c->mem_sense)) {
-        log_error(inst, "controller_sense failed at t = %g", inst->time);
+    scalf_status st;
+    int k, rc = scalf_step(&c->ctx, v + VR_SENSORS, v + VR_COMMAND, v + VR_ACTUATORS, &st);
+    if (rc) {
+        log_error(inst, "%s failed at t = %g", rc == SCALF_ERR_SENSE ? "controller_sense"
+                  : rc == SCALF_ERR_MPC ? "mpc_step" : "controller_actuate", inst->time);
         return MODEL_ERROR;
     }
-    u = c->zero_u;
-    c->solved = 0.0;
-    if (c->due > 0.5) {
-        c->arg[0] = c->mpc_input;
-        c->arg[1] = v + VR_MPC_PARAMS;
-        c->res[0] = c->u0;
-        c->res[1] = c->u_all;
-        c->res[2] = &c->status;
-        if (mpc_step(c->arg, c->res, c->iw, c->w, c->mem_mpc)) {
-            log_error(inst, "mpc_step failed at t = %g", inst->time);
-            return MODEL_ERROR;
-        }
-        c->last_status = c->status;
+    memcpy(v + VR_ESTIMATE, scalf_estimate(&c->ctx), sizeof(double) * N_ESTIMATE);
+    if (st.mpc_due) {
+        c->last_status = st.mpc_status;
         c->solves += 1;
-        /* 1: new forces; -1: the QP failed (controller_actuate falls back); 0: no solve */
-        c->solved = ((int)c->status == 0) ? 1.0 : -1.0;
-        u = c->u0;
-    }
-    c->arg[0] = c->mem1;
-    c->arg[1] = c->aux;
-    c->arg[2] = u;
-    c->arg[3] = &c->solved;
-    c->arg[4] = params;
-    c->res[0] = c->mem;
-    c->res[1] = v + VR_ACTUATORS;
-    if (controller_actuate(c->arg, c->res, c->iw, c->w, c->mem_actuate)) {
-        log_error(inst, "controller_actuate failed at t = %g", inst->time);
-        return MODEL_ERROR;
     }
     c->ticks += 1;
     for (k = 0; k < N_ACTUATORS; k++)
@@ -255,6 +176,7 @@ ModelStatus model_do_step(ModelInstance* inst, double h) {
     double dt = inst->v[VR_CONTROLLER_PARAMS + CONTROLLER_PARAMS_DT];
     double n = ticks_of(h, dt);
     long i;
+    scalf_set_params(&c->ctx, inst->v + VR_CONTROLLER_PARAMS, inst->v + VR_MPC_PARAMS);
     for (i = 0; i < (long)n; i++)
         if (tick(inst, c) != MODEL_OK) return MODEL_ERROR;
     write_status(inst, c);
