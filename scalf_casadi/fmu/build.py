@@ -6,9 +6,8 @@ shared checks, ``model.h``), ``fmu/<name>/model.c`` (the model) and a generated 
 variable table (:mod:`scalf_casadi.fmu.variables`).
 
 * Controller (``scalf3_controller``): the three CasADi functions of the tick, generated to C by
-  :func:`scalf_casadi.codegen.build.generate_c` (the same C the Python loop runs), called by the
-  C tick ``scalf_step`` (``codegen/templates/scalf_controller.c.in``, the rules once), DAQP
-  linked statically from the casadi wheel; no Python at run time.
+  :func:`scalf_casadi.codegen.build.generate_c` (the same C the Python loop runs), DAQP linked
+  statically from the casadi wheel; no Python at run time.
 * Plant (``scalf3_plant``): MuJoCo (``libmujoco.so`` of the mujoco wheel, copied next to the
   binary, found through ``rpath=$ORIGIN``) with the MJCF scene under ``resources/``.
 
