@@ -290,6 +290,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     args.duration_given = args.duration is not None
     if args.solvers:
         return _cmd_bench_solvers(args)
+    if args.tick:
+        return _cmd_bench_tick(args)
     if args.duration is None:
         args.duration = BENCH_DURATION_S
     cfg = load_scenario(BENCH_SCENARIO, [f"duration={args.duration!r}", *(args.set or [])])
@@ -380,15 +382,14 @@ def _cmd_bench_solvers(args: argparse.Namespace) -> int:
 CODEGEN_SCENARIO = "trot-forward"
 
 
-def _cmd_codegen(args: argparse.Namespace) -> int:
-    from scalf_casadi.codegen.build import CompilerNotFound
-    from scalf_casadi.codegen.export import ExportError, build_export, export_codegen
+def _export(scenario: str, sets: list[str], out: Path | None, opt: str):
+    """``scalf codegen``'s folder of ``scenario``'s controller (an ExportResult)."""
+    from scalf_casadi.codegen.export import ExportError, export_codegen
     from scalf_casadi.control.controller import Controller, ControllerProblem
     from scalf_casadi.sim.tick_record import check_scenario, record_ticks
 
-    cfg = load_scenario(args.scenario, args.set or [])
+    cfg = load_scenario(scenario, sets)
     check_cfg = check_scenario(cfg)
-    out = _prepare_out_dir(Path(args.out)) if args.out else None
     ctl = Controller(ControllerProblem.from_scenario(cfg), backend="casadi")
 
     def recording():
@@ -398,9 +399,35 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
         return rec
 
     try:
-        res = export_codegen(ctl, recording, to_toml(check_cfg), out, opt_level=f"-{args.opt}")
+        return cfg, export_codegen(ctl, recording, to_toml(check_cfg), out, opt_level=opt)
     except ExportError as e:
         raise UsageError(str(e)) from None
+
+
+def _cmd_bench_tick(args: argparse.Namespace) -> int:
+    """``scalf bench --tick``: the exported C tick's median, p99 and max beside a bare MuJoCo
+    step measured in the same run (``sim/tick_bench.py``)."""
+    from scalf_casadi.sim.tick_bench import MUJOCO_STEPS, bench_tick
+
+    cfg, res = _export(CODEGEN_SCENARIO, args.set or [], None, "-O2")
+    try:
+        b = bench_tick(res.folder, cfg, ticks=args.ticks)
+    except RuntimeError as e:
+        raise RunFailure(_one_line(e)) from None
+    print(f"scalf bench --tick: {b.ticks} ticks of scalf_step at -O2 ({res.folder}/; the check's "
+          f"closed-loop run replayed, {b.constrained} constrained solves), the step's own "
+          f"CLOCK_MONOTONIC timing; yardstick: {MUJOCO_STEPS} bare mj_step calls of the scene "
+          "in the same run (timed from Python); ratio = C tick / MuJoCo step")
+    print(_table(("quantity", "C tick, us", "MuJoCo step, us", "ratio"), b.rows()))
+    return 0
+
+
+def _cmd_codegen(args: argparse.Namespace) -> int:
+    from scalf_casadi.codegen.build import CompilerNotFound
+    from scalf_casadi.codegen.export import build_export
+
+    out = _prepare_out_dir(Path(args.out)) if args.out else None
+    _, res = _export(args.scenario, args.set or [], out, f"-{args.opt}")
     print(f"{'up to date' if res.reused else 'wrote'}: {res.folder}/ (hash {res.digest})")
     if args.no_build:
         return 0
@@ -579,6 +606,10 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--solvers", action="store_true",
                    help="time the generated C MPC step (fast path) against DAQP, qpOASES, "
                    "proxsuite and OSQP on the QPs recorded from a trot and a pendulum run")
+    s.add_argument("--tick", action="store_true", help="time the exported C tick (scalf_step, "
+                   "built at -O2) beside a bare MuJoCo step measured in the same run")
+    s.add_argument("--ticks", type=int, default=100_000, metavar="N",
+                   help="with --tick: ticks timed (default 100000)")
     s.add_argument("--fmu", action="store_true", help="also co-simulate the run as FMUs: "
                    "controller-FMU doStep time, co-simulation real-time factor")
     s.set_defaults(func=_cmd_bench)

@@ -238,8 +238,8 @@ def _code_files(controller: Controller, opt_level: str) -> tuple[dict[str, str],
     files = _generated_sources(controller)
     daqp = uses_daqp(files)
     files.update(tick_sources(controller.functions, defaults=True))
-    subs = dict(RECORDING=RECORDING, CHECK_TOL=repr(CHECK_TOL), CROSS_TOL=f"{CROSS_TOL:g}",
-                BENCH_TICKS=str(BENCH_TICKS), HEAP_TICKS=str(HEAP_TICKS))
+    subs = {"RECORDING": RECORDING, "CHECK_TOL": repr(CHECK_TOL), "CROSS_TOL": f"{CROSS_TOL:g}",
+            "BENCH_TICKS": str(BENCH_TICKS), "HEAP_TICKS": str(HEAP_TICKS)}
     files["main.c"] = render(template("main.c.in"), RECORDING=RECORDING,
                              CHECK_TOL=repr(CHECK_TOL))
     files["Makefile"] = render(

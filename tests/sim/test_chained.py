@@ -1,6 +1,7 @@
-"""The controller's chained buffers (no copies between its three compiled functions, parameters
-copied in once) change nothing: the same torques, memory and estimate, bit for bit, as calling
-the same compiled functions one by one."""
+"""The compiled controller's C tick (``scalf_step``: the rules between its three compiled
+functions in C, the buffers in its context) changes nothing: the same torques, memory and
+estimate, bit for bit, as calling the same compiled functions one by one under the Python
+rules of ``Controller.step``, an injected QP failure included."""
 
 from __future__ import annotations
 
@@ -14,7 +15,8 @@ from scalf_casadi.sim.command import CommandSchedule, applied_command
 
 
 class _Unchained:
-    """A compiled function without its buffer interface (so the controller cannot chain)."""
+    """A compiled function (or the C tick) without its buffer interface (so the controller
+    calls the functions one by one)."""
 
     def __init__(self, f) -> None:
         self._f = f
