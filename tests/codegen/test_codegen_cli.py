@@ -1,4 +1,4 @@
-"""The command line of issue 4: ``scalf codegen`` and ``scalf bench --solvers``."""
+"""The command line: ``scalf codegen`` and ``scalf bench --solvers``."""
 
 from __future__ import annotations
 
@@ -17,9 +17,9 @@ def test_codegen_writes_builds_checks_and_then_reuses(tmp_path, capsys):
     # --opt O1: the Makefile's default level, chosen low here to keep CI's compile short.
     assert main(["codegen", "--out", str(out), "--opt", "O1"]) == 0
     first = capsys.readouterr().out
-    assert first.startswith(f"wrote: {out}/") and ": ok" in first
+    assert first.startswith(f"wrote: {out}/") and "make check: checked " in first
     manifest = json.loads((out / "manifest.json").read_text())
-    assert manifest["default_opt"] == "-O1" and "trot-forward" in manifest["example"]
+    assert manifest["default_opt"] == "-O1" and "pendulum" in manifest["recording"]
     assert (out / "main").is_file()
 
     assert main(["codegen", "--out", str(out), "--opt", "O1", "--no-build"]) == 0
