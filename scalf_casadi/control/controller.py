@@ -962,9 +962,9 @@ FunctionLoader = Callable[[str, list], dict]
 """``loader(name, functions) -> {function name: callable}``: builds and loads the controller's
 CasADi functions as compiled code (injected by ``sim.backends``; control does not know how it is
 compiled). Each callable takes the inputs positionally and returns the outputs (numpy vectors).
-A callable that also has ``inputs`` / ``outputs`` (its argument buffers), ``bind_input(i, a)``,
-``bind_output(i, a)`` and ``call()`` (run on the buffers) lets :class:`Controller` chain the
-three functions' buffers (no copies between them). Raises :class:`BackendUnavailable`."""
+An entry ``"scalf_step"`` with ``raw_call`` and the context's buffers (``codegen.tick.CTick``:
+the C tick) makes :class:`Controller` run each tick as that one call. Raises
+:class:`BackendUnavailable`."""
 
 
 class VmFunction:
