@@ -170,6 +170,7 @@ def build_plant_fmu(cfg: PlantConfig | ScenarioConfig, fmi_version: int = 2,
 
 
 def _controller_recipe(cfg: ControllerConfig, robot: RobotDescription | None = None) -> _Recipe:
+    from scalf_casadi.codegen.tick import tick_sources
     from scalf_casadi.control.controller import Controller, ControllerProblem, initial_memory
     from scalf_casadi.kinematics.robot import load_robot
 
@@ -208,7 +209,10 @@ def _controller_recipe(cfg: ControllerConfig, robot: RobotDescription | None = N
     return _Recipe(
         identifier=table.identifier, table=table, model_dir="controller",
         config_extra="\n".join(lines),
-        sources={f"{GENERATED_NAME}.c": code_c, f"{GENERATED_NAME}.h": code_h},
+        # the C tick (scalf_step), the same template the folder of scalf codegen and the
+        # Python controller's library compile; the FMU sets the vectors (SCALF_NO_DEFAULTS)
+        sources={f"{GENERATED_NAME}.c": code_c, f"{GENERATED_NAME}.h": code_h,
+                 **tick_sources(ctrl.functions, defaults=False)},
         cached_units=(f"{GENERATED_NAME}.c",),
         link=tuple(solver_link_flags(code_c)),
         versions={"casadi": ca.__version__})
