@@ -178,7 +178,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         stream = LogStream(out / "log.npz")
         try:
             log = simulate(cfg, progress=not args.quiet, checkpoint=stream.write,
-                           observer=recorder)
+                           observer=recorder, process=_process_options(args))
         except (Exception, KeyboardInterrupt) as exc:
             _keep_partial(exc, cfg, out, stream, recorder, signals, args.quiet)
         try:
@@ -198,6 +198,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
                              f"results are in {out}/" + (" (no video)" if recorder else ""),
                              code=signals.exit_code) from None
     return 0
+
+
+def _process_options(args: argparse.Namespace) -> Any:
+    """``--controller c-process`` [``--realtime``, ``--mpc-thread``]: how ``scalf_rt`` runs
+    (None: the controller in this process)."""
+    if args.controller != "c-process":
+        if args.realtime or args.mpc_thread:
+            raise UsageError("--realtime and --mpc-thread need --controller c-process")
+        return None
+    from scalf_casadi.sim.c_process import ProcessOptions
+
+    return ProcessOptions(realtime=args.realtime, mpc_thread=args.mpc_thread)
 
 
 def _keep_partial(exc: BaseException, cfg: Any, out: Path, stream: Any, recorder: Any,
@@ -584,6 +596,15 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--video", action="store_true", help="also write video.mp4 (MuJoCo "
                    "offscreen, 30 fps, 640x480) and snapshots.png (six frames, leg phases)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.add_argument("--controller", choices=("in-process", "c-process"), default="in-process",
+                   help="c-process: the controller as the exported C folder's scalf_rt in its "
+                   "own process, over UDP on loopback (lock-step: one tick per sensor packet)")
+    s.add_argument("--realtime", action="store_true", help="with --controller c-process: the "
+                   "plant against the wall clock at the controller's rate, scalf_rt on its "
+                   "own timer")
+    s.add_argument("--mpc-thread", action="store_true", help="with --controller c-process: "
+                   "scalf_rt solves the MPC in a thread of its own (the tick uses the newest "
+                   "plan)")
     s.set_defaults(func=_cmd_run)
 
     s = sub.add_parser("bench", help=f"time a {BENCH_SCENARIO} run against the budgets")

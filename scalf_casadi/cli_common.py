@@ -143,4 +143,12 @@ def summary(m: dict, cfg: Any, out: Path) -> str:
         f"{fmt(m['mpc_solve_us']['median'], '.0f')} us",
         f"  results in {out}/ (config.toml, log.npz, metrics.json, *.png)",
     ]
+    cp = m.get("controller_process")
+    if cp:  # the controller as its own process (sim/c_process.py)
+        rt = cp["round_trip_us"]
+        lines.insert(-1, f"  controller process ({cp['mode']}): round trip median "
+                     f"{fmt(rt['median'], '.0f')} us, p99 {fmt(rt['p99'], '.0f')} us, max "
+                     f"{fmt(rt['max'], '.0f')} us; deadline misses {cp['deadline_misses']}, "
+                     f"late {cp['late_packets']}, lost {cp['lost_packets']}, duplicated "
+                     f"{cp['duplicated_packets']}, malformed {cp['malformed_packets']} packets")
     return "\n".join(lines)

@@ -69,6 +69,10 @@ DAQP_ARCHIVE = CASADI_DIR / "libdaqpstat.a"
 DAQP_HEADERS = CASADI_DIR / "include" / "daqp"
 DAQP_LICENSE = CASADI_DIR / "include" / "licenses" / "daqp-external" / "LICENSE"
 
+RUNTIME_FILES = ("scalf_rt.c", "scalf_packet.h", "scalf_rt_api.h", "scalf_tick_shim.c",
+                 "scalf_tick_shim.h")
+"""The real-time runtime ``scalf_rt`` (``make scalf_rt``), copied from the templates as they are."""
+
 EXAMPLE_INPUT = "example_input.txt"
 EXPECTED_OUTPUT = "expected_output.txt"
 U0_NAMES = tuple(f"{f.name}_{a}" for f in TRUNK_INPUT.fields for a in "xyz")
@@ -304,6 +308,7 @@ def _code_files(controller: Controller, opt_level: str) -> dict[str, str]:
                                 CTL=CONTROLLER_NAME, EXAMPLE_INPUT=EXAMPLE_INPUT,
                                 EXPECTED_OUTPUT=EXPECTED_OUTPUT)
     files["README.md"] = readme_text(controller)
+    files.update({name: template(f"{name}.in") for name in RUNTIME_FILES})
     return files
 
 

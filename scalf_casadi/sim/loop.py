@@ -15,6 +15,7 @@ import numpy as np
 from scalf_casadi.config import ScenarioConfig
 from scalf_casadi.plant.scalf3 import Scalf3Plant
 from scalf_casadi.sim.backends import python_backends
+from scalf_casadi.sim.c_process import ProcessOptions, process_backends
 from scalf_casadi.sim.closed_loop import CHECKPOINT_S, SimulationError, run_loop, substeps_of
 from scalf_casadi.sim.command import applied_command
 from scalf_casadi.sim.exits import FALL_HEIGHT_M, FALL_TILT_RAD
@@ -27,7 +28,8 @@ __all__ = ["CHECKPOINT_S", "FALL_HEIGHT_M", "FALL_TILT_RAD", "SimulationError",
 def simulate(cfg: ScenarioConfig, progress: bool = False,
              checkpoint: Callable[[RunLog], None] | None = None,
              observer: Callable[[Scalf3Plant], None] | None = None,
-             command: Callable[[float], Sequence[float] | np.ndarray] | None = None) -> RunLog:
+             command: Callable[[float], Sequence[float] | np.ndarray] | None = None,
+             process: ProcessOptions | None = None) -> RunLog:
     """Run one scenario and return its log (``log.meta['fell']`` tells whether it fell).
 
     The Python plant and controller (:func:`~scalf_casadi.sim.backends.python_backends`) in the
@@ -44,11 +46,17 @@ def simulate(cfg: ScenarioConfig, progress: bool = False,
             yaw_rate]`` (t: s; m/s, m/s, rad/s in the heading frame H), in place of the
             scenario's ``command.*`` schedule (:class:`~scalf_casadi.sim.command.CommandSource`).
             The log's ``command`` channel and the tracking metrics follow what it returned.
+        process: run the controller as ``scalf_rt`` in its own process with these options
+            (:mod:`scalf_casadi.sim.c_process`; ``log.meta['controller_process']`` says how the
+            link went, also when the run fails). None: the in-process controller.
 
     Raises:
         SimulationError: on an unexpected exception, carrying the partial log.
     """
-    plant, controller = python_backends(cfg)
+    if process is not None:
+        plant, controller = process_backends(cfg, process)
+    else:
+        plant, controller = python_backends(cfg)
     substeps = substeps_of(cfg)
     log = RunLog(capacity=int(round(cfg.duration / (substeps * cfg.plant.timestep))))
     log.meta.update(plant_realism=bool(plant.realistic))  # the realism channels stay NaN if not
@@ -58,6 +66,10 @@ def simulate(cfg: ScenarioConfig, progress: bool = False,
             observer(plant)
 
         observers.append(watch)
-    return run_loop(cfg, plant, controller, log, observers,
-                    progress=cfg.name if progress else None, checkpoint=checkpoint,
-                    substeps=substeps, command=command)
+    try:
+        return run_loop(cfg, plant, controller, log, observers,
+                        progress=cfg.name if progress else None, checkpoint=checkpoint,
+                        substeps=substeps, command=command)
+    finally:
+        if process is not None:  # also after a failure: the partial log gets the summary
+            log.meta["controller_process"] = controller.close()

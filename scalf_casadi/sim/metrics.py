@@ -174,6 +174,9 @@ def compute_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
         # Issue 10: runs on inclined terrain also get sim/terrain_metrics.py's figures.
         **({"terrain": terrain_metrics(log, cfg, ATTITUDE_WINDOW_S, VELOCITY_WINDOW_S)}
            if cfg.terrain.kind != "flat" else {}),
+        # The controller as its own process (sim/c_process.py): packets, round trip, deadlines.
+        **({"controller_process": meta["controller_process"]}
+           if "controller_process" in meta else {}),
     }
 
 
