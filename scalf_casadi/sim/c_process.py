@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import select
 import signal
 import socket
 import struct
@@ -62,7 +63,7 @@ _TORQUE_PAYLOAD = struct.Struct(f"<{sum(TORQUE_BLOCKS)}d")
 _EST = slice(N_TAU, N_TAU + ESTIMATE.size)
 _FORCES_SL = slice(_EST.stop, _EST.stop + N_FORCES)
 _INFO_SL = slice(_FORCES_SL.stop, _FORCES_SL.stop + len(INFO))
-_SOLVED, _DUE, _MPC_S = INFO.index("solved"), INFO.index("mpc_due"), INFO.index("mpc_s")
+_DUE, _MPC_S, _STEP_S = INFO.index("mpc_due"), INFO.index("mpc_s"), INFO.index("step_s")
 
 LOOPBACK = "127.0.0.1"
 REPLY_TIMEOUT_S = 5.0
@@ -70,7 +71,11 @@ REPLY_TIMEOUT_S = 5.0
 START_TIMEOUT_S = 20.0
 """The longest wait for ``scalf_rt`` to bind its socket, s."""
 REPLY_FRACTION = 0.8
-"""Real-time: the plant waits for this tick's torques until this fraction of the period."""
+"""Real-time: the plant waits for this tick's torques until this fraction of the period
+(default of :attr:`ProcessOptions.reply_wait`)."""
+SYNC_LEAD = 0.2
+"""Real-time: the plant sends its sensors this fraction of a period before ``scalf_rt``'s
+next timer tick (default of :attr:`ProcessOptions.sync_lead`)."""
 RT_BINARY = "scalf_rt"
 EXAMPLE_KEY = "c-process: the MPC input of the first tick"
 
@@ -85,17 +90,20 @@ class PacketFaults:
     """Faults the plant side injects into the link (tests and rehearsals).
 
     Attributes:
-        malformed_ticks: before the sensor packet of these ticks, send a malformed one.
+        malformed_ticks: before the sensor packet of these ticks, send two malformed ones (a
+            header of version 0; the real packet one double short).
         duplicate_ticks: after the sensor packet of these ticks, send it again.
         stall_tick: before this tick's sensor packet, the plant side stops for ``stall_s``
             (-1: never).
         stall_s: the stall, s.
+        kill_tick: before this tick, the plant side kills ``scalf_rt`` (SIGKILL; -1: never).
     """
 
     malformed_ticks: tuple[int, ...] = ()
     duplicate_ticks: tuple[int, ...] = ()
     stall_tick: int = -1
     stall_s: float = 0.020
+    kill_tick: int = -1
 
 
 @dataclass(frozen=True)
@@ -110,6 +118,11 @@ class ProcessOptions:
             lock-step).
         no_rt: do not ask for SCHED_FIFO and mlockall.
         faults: faults injected into the link.
+        reply_wait: real-time: the plant waits for the answer to this tick's sensors until this
+            fraction of the period, then applies the newest torques it has (0: never waits,
+            the torques then lag by up to a tick).
+        sync_lead: real-time: the plant sends its sensors this fraction of a period before
+            ``scalf_rt``'s next timer tick.
     """
 
     realtime: bool = False
@@ -117,6 +130,8 @@ class ProcessOptions:
     watchdog_ms: float | None = None
     no_rt: bool = False
     faults: PacketFaults = field(default_factory=PacketFaults)
+    reply_wait: float = REPLY_FRACTION
+    sync_lead: float = SYNC_LEAD
 
 
 def _example_case(ctl: Controller, sensors: np.ndarray, command: np.ndarray):
@@ -223,14 +238,15 @@ class ProcessController:
         self.last_info = np.zeros(len(INFO))
         self.round_trip_s: list[float] = []
         self.plant_late = 0        # torque packets that came after their tick
-        self.plant_unanswered = 0  # real-time: ticks whose own answer never came in time
+        self.answered = 0          # sensor packets answered (newest first: older ones skipped)
         self.plant_malformed = 0
         self.plant_duplicated = 0
+        self.plant_stale = 0       # real-time: answers of scalf_rt's stale ticks
         self.plant_overruns = 0    # real-time: plant periods that started late
         self.ticks = 0
         self._newest_seq = 0
-        self._t0: float | None = None
-        self._k = 0
+        self._rt_tick_s: float | None = None  # a timer tick of scalf_rt, monotonic s
+        self._last_start: float | None = None
         self.summary: dict | None = None
 
     # -- ControllerBackend ---------------------------------------------------------------
@@ -252,18 +268,22 @@ class ProcessController:
             self._pace()
         if k == faults.stall_tick:
             time.sleep(faults.stall_s)
-        if k in faults.malformed_ticks:
-            self.sock.sendto(b"SCLF" + bytes(HEADER.size), self.peer)  # header says version 0
+        if k == faults.kill_tick:
+            self.proc.kill()
+            self.proc.wait(timeout=5)
         self._seq += 1
         flags = FLAG_FAIL_NEXT_SOLVE if self._fail_next else 0
         self._fail_next = False
         packet = self._sensor_packet(self._seq, flags, sensors, command)
+        if k in faults.malformed_ticks:
+            self.sock.sendto(b"SCLF" + bytes(HEADER.size), self.peer)  # version 0
+            self.sock.sendto(packet[:-8], self.peer)  # one double short
         t_send = self._send(packet)
         if k in faults.duplicate_ticks:
             self.sock.sendto(packet, self.peer)
         self.ticks += 1
         if self.options.realtime:
-            self._await(self._seq, t_send + REPLY_FRACTION * self.dt, hard=False)
+            self._await(self._seq, t_send + self.options.reply_wait * self.dt, hard=False)
         else:
             self._await(self._seq, time.monotonic() + REPLY_TIMEOUT_S, hard=True)
         return self._tau.copy()
@@ -294,19 +314,28 @@ class ProcessController:
             if left <= 0:
                 if hard:
                     self._died(f"no torque packet for {REPLY_TIMEOUT_S:g} s")
-                self.plant_unanswered += 1
+                self._drain(seq)  # what came meanwhile; this tick's answer is then late
                 return
-            self.sock.settimeout(min(left, 0.05))
-            try:
-                n = self.sock.recv_into(self._rx)
-            except TimeoutError:
+            # select: microseconds (a socket timeout waits whole milliseconds)
+            if not select.select([self.sock], [], [], min(left, 0.05))[0]:
                 if self.proc.poll() is not None:
                     self._died("it exited")
                 continue
+            try:
+                n = self.sock.recv_into(self._rx)
             except ConnectionRefusedError:
                 self._died("its socket is closed")
             if self._take(n, seq):
                 return
+
+    def _drain(self, seq: int) -> None:
+        """Take every torque packet already received (no wait)."""
+        while True:
+            try:
+                n = self.sock.recv_into(self._rx, 0, socket.MSG_DONTWAIT)
+            except (BlockingIOError, ConnectionRefusedError):
+                return
+            self._take(n, seq)
 
     def _take(self, n: int, seq: int) -> bool:
         """Read one torque packet; True if it answers ``seq``."""
@@ -320,7 +349,9 @@ class ProcessController:
             return False
         got = head[3]
         if got <= self._newest_seq:
-            if got == self._newest_seq:
+            if got == self._newest_seq and head[4] & TFLAG_STALE:
+                self.plant_stale += 1  # a tick of scalf_rt on the sensors it already had
+            elif got == self._newest_seq:
                 self.plant_duplicated += 1
             else:
                 self.plant_late += 1
@@ -328,6 +359,7 @@ class ProcessController:
         if got < seq:  # newer than what we have, but not this tick's: use it, count it late
             self.plant_late += 1
         self._newest_seq = got
+        self.answered += 1
         self.round_trip_s.append((time.monotonic_ns() - head[6]) * 1e-9)  # t_echo_ns: ours
         payload = np.frombuffer(self._rx, dtype="<f8", count=sum(TORQUE_BLOCKS),
                                 offset=HEADER.size)
@@ -335,23 +367,31 @@ class ProcessController:
         self.last_estimate = payload[_EST].copy()
         self._forces = payload[_FORCES_SL].copy()
         info = payload[_INFO_SL]
+        self._rt_tick_s = head[5] * 1e-9 - float(info[_STEP_S])  # its wake-up, about
         self.last_info = info.copy()
         self.last_solve_s = float(info[_MPC_S]) if info[_DUE] > 0.5 else None
         return got == seq
 
     def _pace(self) -> None:
-        """Real-time: wait for this tick's period on the wall clock (restart the clock after
-        an overrun: the simulated time then lags the wall clock by the time lost)."""
+        """Real-time: wait for this tick's start on the wall clock. Once ``scalf_rt`` has
+        answered, the plant sends :attr:`ProcessOptions.sync_lead` before its next timer tick
+        (known from the torque packets' stamps: one host clock), as a sensor bus synchronised
+        to the controller's clock does; until then, and when it falls behind, every ``dt`` from
+        its own start. A start more than half a period after the last one's period is an
+        overrun (the simulated time then lags the wall clock by the time lost)."""
         now = time.monotonic()
-        if self._t0 is None:
-            self._t0, self._k = now, 0
-        self._k += 1
-        start = self._t0 + self._k * self.dt
-        if now > start + self.dt:
+        dt = self.dt
+        if self._rt_tick_s is not None:
+            start = self._rt_tick_s - self.options.sync_lead * dt
+            start += max(0, int(np.ceil((now - start) / dt))) * dt
+        elif self._last_start is None:
+            start = now
+        else:
+            start = max(now, self._last_start + dt)
+        if self._last_start is not None and start - self._last_start > 1.5 * dt:
             self.plant_overruns += 1
-            self._t0, self._k = now, 0
-            return
-        while True:  # sleep most of the way, then spin to the period's start
+        self._last_start = start
+        while True:  # sleep most of the way, then spin to the start
             left = start - time.monotonic()
             if left <= 0:
                 return
@@ -385,6 +425,7 @@ class ProcessController:
             return self.summary
         if self.proc.poll() is None:
             try:
+                self._drain(self._seq)
                 self._seq += 1
                 self._send(self._sensor_packet(self._seq, FLAG_STOP, np.zeros(SENSORS.size),
                                                np.zeros(COMMAND.size)))
@@ -413,8 +454,9 @@ def summarise(ctl: ProcessController, runtime: dict, exit_code: int | None) -> d
 
     late_packets: torque packets that came after the plant tick they answered (real-time; by
         construction 0 in lock-step) plus sensor packets ``scalf_rt`` got out of order.
-    lost_packets: sensor packets ``scalf_rt`` saw missing from the sequence plus (real-time)
-        ticks whose own torque packet never came in time.
+    lost_packets: sensor packets ``scalf_rt`` saw missing from the sequence plus ticks whose
+        sensor packet no torque packet ever answered (real-time: ``scalf_rt`` skips a packet
+        a newer one superseded before its tick; the last tick's answer may be in flight).
     deadline_misses: ``scalf_rt``'s ticks that ended after their deadline (lock-step: a tick
         longer than dt); ``plant_overruns``: real-time plant periods that started a period late.
     """
@@ -425,11 +467,12 @@ def summarise(ctl: ProcessController, runtime: dict, exit_code: int | None) -> d
         "round_trip_us": _percentiles_us(ctl.round_trip_s),
         "deadline_misses": int(rt.get("deadline_misses", -1)),
         "late_packets": ctl.plant_late + int(rt.get("late_packets", 0)),
-        "lost_packets": ctl.plant_unanswered + int(rt.get("lost_packets", 0)),
+        "lost_packets": max(0, ctl.ticks - ctl.answered) + int(rt.get("lost_packets", 0)),
         "duplicated_packets": ctl.plant_duplicated + int(rt.get("duplicated_packets", 0)),
         "malformed_packets": ctl.plant_malformed + int(rt.get("malformed_packets", 0)),
         "plant_overruns": ctl.plant_overruns,
         "stale_ticks": int(rt.get("stale_ticks", 0)),
+        "stale_answers": ctl.plant_stale,
         "watchdog_trips": int(rt.get("watchdog_trips", 0)),
         "ticks": ctl.ticks,
         "exit_code": exit_code,
