@@ -69,8 +69,7 @@ DAQP_ARCHIVE = CASADI_DIR / "libdaqpstat.a"
 DAQP_HEADERS = CASADI_DIR / "include" / "daqp"
 DAQP_LICENSE = CASADI_DIR / "include" / "licenses" / "daqp-external" / "LICENSE"
 
-RUNTIME_FILES = ("scalf_rt.c", "scalf_packet.h", "scalf_rt_api.h", "scalf_tick_shim.c",
-                 "scalf_tick_shim.h")
+RUNTIME_FILES = ("scalf_rt.c", "scalf_packet.h", "scalf_tick_shim.c", "scalf_tick_shim.h")
 """The real-time runtime ``scalf_rt`` (``make scalf_rt``), copied from the templates as they are."""
 
 EXAMPLE_INPUT = "example_input.txt"

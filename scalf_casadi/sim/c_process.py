@@ -26,6 +26,7 @@ import dataclasses
 import json
 import os
 import select
+import shutil
 import signal
 import socket
 import struct
@@ -134,44 +135,60 @@ class ProcessOptions:
     sync_lead: float = SYNC_LEAD
 
 
-def _example_case(ctl: Controller, sensors: np.ndarray, command: np.ndarray):
-    """The C example of the folder: the MPC input ``controller_sense`` makes of the first frame
-    (on CasADi's virtual machine; the folder's own check compares against it)."""
-    from scalf_casadi.codegen.export import ExampleCase
+def _export(cfg: ScenarioConfig, first_sensors: np.ndarray, first_command: np.ndarray):
+    """:func:`~scalf_casadi.codegen.export.export_codegen` of the controller of ``cfg``: with
+    the tick API's export, the folder of ``scalf codegen --scenario`` (its check recording, the
+    same key); before it, one whose example is the MPC input of the first tick."""
+    from scalf_casadi.codegen.export import export_codegen
 
-    sense = VmFunction(ctl.functions[0])
-    _, mpc_in, _, _, _ = sense(ctl.mem, sensors, command, ctl.params)
-    return ExampleCase(np.asarray(mpc_in, dtype=float), np.asarray(ctl.mpc_params, dtype=float),
-                       "the first tick of a closed-loop run (controller_sense on CasADi's "
-                       "virtual machine)")
+    ctl = Controller(ControllerProblem.from_scenario(cfg), backend="casadi")
+    try:
+        from scalf_casadi.sim.tick_record import check_scenario, record_ticks
+    except ImportError:  # the export before the tick API
+        from scalf_casadi.codegen.export import ExampleCase
+
+        def example() -> ExampleCase:
+            sense = VmFunction(ctl.functions[0])
+            _, mpc_in, _, _, _ = sense(ctl.mem, first_sensors, first_command, ctl.params)
+            return ExampleCase(np.asarray(mpc_in, dtype=float),
+                               np.asarray(ctl.mpc_params, dtype=float),
+                               "the first tick of a closed-loop run (controller_sense on "
+                               "CasADi's virtual machine)")
+
+        key = EXAMPLE_KEY + "\n" + to_toml(dataclasses.replace(cfg, duration=0.0))
+        return export_codegen(ctl, example, key, root=BUILD_DIR)
+    check_cfg = check_scenario(cfg)
+    return export_codegen(ctl, lambda: record_ticks(check_cfg, backend="casadi"),
+                          to_toml(check_cfg), root=BUILD_DIR)
 
 
 def build_runtime(cfg: ScenarioConfig, first_sensors: np.ndarray, first_command: np.ndarray,
                   opt_level: str | None = None) -> Path:
     """Export the controller of ``cfg`` (hash-keyed folder in the build folder) and build its
-    ``scalf_rt``; both are reused while the hash holds. Returns the folder.
+    ``scalf_rt`` (``make scalf_rt``, ``OPT=opt_level``, default ``$SCALF_OPT`` or the
+    Makefile's); both are reused while the hash holds (a build at another level serves unless
+    ``opt_level`` is given). Returns the folder.
 
     Raises:
         RuntimeError: ``make scalf_rt`` failed.
     """
-    from scalf_casadi.codegen.export import export_codegen
-
-    ctl = Controller(ControllerProblem.from_scenario(cfg), backend="casadi")
-    key = EXAMPLE_KEY + "\n" + to_toml(dataclasses.replace(cfg, duration=0.0))
-    res = export_codegen(ctl, lambda: _example_case(ctl, first_sensors, first_command), key,
-                         root=BUILD_DIR)
-    folder = res.folder
+    folder = _export(cfg, first_sensors, first_command).folder
     binary = folder / RT_BINARY
     opt = opt_level or os.environ.get("SCALF_OPT") or None
     stamp = folder / f".{RT_BINARY}.built"
     want = f"OPT={opt or 'default'}\n"
-    if binary.is_file() and stamp.is_file() and stamp.read_text() == want:
+
+    def current() -> bool:  # any build serves unless opt_level asks for another
+        return binary.is_file() and stamp.is_file() and (
+            opt_level is None or stamp.read_text() == want)
+
+    if current():
         return folder
     with build_lock(folder / f".{RT_BINARY}.lock"):
-        if binary.is_file() and stamp.is_file() and stamp.read_text() == want:
+        if current():
             return folder
         cmd = ["make", "-j2", RT_BINARY, *([f"OPT={opt}"] if opt else [])]
-        proc = subprocess.run(cmd, cwd=folder, capture_output=True, text=True)
+        proc = subprocess.run(cmd, cwd=folder, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
             raise RuntimeError(f"{' '.join(cmd)} failed in {folder}:\n{proc.stderr[-4000:]}")
         stamp.write_text(want)
@@ -213,8 +230,8 @@ class ProcessController:
             cmd.append("--no-rt")
         if options.watchdog_ms is not None:
             cmd += ["--watchdog-ms", repr(float(options.watchdog_ms))]
-        self._stderr = open(self._work / "stderr.txt", "w+")
-        self._stdout = open(self._work / "stdout.txt", "w+")
+        self._stderr = open(self._work / "stderr.txt", "w+")  # noqa: SIM115 (its lifetime)
+        self._stdout = open(self._work / "stdout.txt", "w+")  # noqa: SIM115
         # Its own session: a Ctrl-C at the terminal reaches the plant side, which ends it.
         self.proc = subprocess.Popen(cmd, cwd=folder, stdout=self._stdout, stderr=self._stderr,
                                      start_new_session=True)
@@ -446,6 +463,7 @@ class ProcessController:
         self.summary["runtime_stderr"] = self._stderr_text()
         self._stderr.close()
         self._stdout.close()
+        shutil.rmtree(self._work, ignore_errors=True)
         return self.summary
 
 

@@ -9,8 +9,13 @@ import numpy as np
 import pytest
 
 from scalf_casadi.config import load_scenario
-from scalf_casadi.sim.c_process import (INFO, PacketFaults, ProcessOptions, build_runtime,
-                                        process_backends)
+from scalf_casadi.sim.c_process import (
+    INFO,
+    PacketFaults,
+    ProcessOptions,
+    build_runtime,
+    process_backends,
+)
 from scalf_casadi.sim.closed_loop import SimulationError
 from scalf_casadi.sim.loop import simulate
 
