@@ -124,6 +124,10 @@ class ProcessOptions:
             the torques then lag by up to a tick).
         sync_lead: real-time: the plant sends its sensors this fraction of a period before
             ``scalf_rt``'s next timer tick.
+        hold_stale: real-time: a tick of ``scalf_rt`` without a new sensor packet sends the
+            last torques again instead of running the controller on the last packet
+            (``scalf_rt --stale hold``): the controller's clock then follows the sensor frames,
+            not the wall clock.
     """
 
     realtime: bool = False
@@ -133,6 +137,7 @@ class ProcessOptions:
     faults: PacketFaults = field(default_factory=PacketFaults)
     reply_wait: float = REPLY_FRACTION
     sync_lead: float = SYNC_LEAD
+    hold_stale: bool = False
 
 
 def _export(cfg: ScenarioConfig, first_sensors: np.ndarray, first_command: np.ndarray):
@@ -228,6 +233,8 @@ class ProcessController:
             cmd.append("--mpc-thread")
         if options.no_rt:
             cmd.append("--no-rt")
+        if options.hold_stale:
+            cmd += ["--stale", "hold"]
         if options.watchdog_ms is not None:
             cmd += ["--watchdog-ms", repr(float(options.watchdog_ms))]
         self._stderr = open(self._work / "stderr.txt", "w+")  # noqa: SIM115 (its lifetime)
@@ -482,6 +489,7 @@ def summarise(ctl: ProcessController, runtime: dict, exit_code: int | None) -> d
     return {
         "mode": "realtime" if ctl.options.realtime else "lockstep",
         "mpc_thread": ctl.options.mpc_thread,
+        "stale": "hold" if ctl.options.hold_stale else "step",
         "round_trip_us": _percentiles_us(ctl.round_trip_s),
         "deadline_misses": int(rt.get("deadline_misses", -1)),
         "late_packets": ctl.plant_late + int(rt.get("late_packets", 0)),

@@ -105,8 +105,9 @@ def compute_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
         :func:`wrench_com_metrics` and ``calibration`` [x, y] of :func:`calibration_metrics`),
         ``payload`` (:func:`payload_metrics`, :func:`payload_position_metrics`,
         :func:`event_latency_metrics` and ``mass_calibration``), ``events`` and
-        ``false_events`` (:func:`event_metrics`), ``impacts`` (:func:`impact_metrics`). NaN
-        where a window is empty.
+        ``false_events`` (:func:`event_metrics`), ``impacts`` (:func:`impact_metrics`), and
+        for a controller in its own process ``controller_process``
+        (:func:`scalf_casadi.sim.c_process.summarise`). NaN where a window is empty.
     """
     meta = log.meta
     t = log["t"]

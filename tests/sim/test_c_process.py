@@ -117,3 +117,22 @@ def test_realtime_stall_trips_the_watchdog(cfg, runtime):
     assert cp["watchdog_trips"] >= 1
     assert cp["stale_ticks"] >= 5  # its ticks on the last packet during the stall
     assert safe_stop[-1] == 1.0  # latched: the damped safe stop, still answered
+
+
+def test_realtime_hold_stale_ticks_once_per_sensor_packet(cfg, runtime):
+    """--stale hold: scalf_rt's timer ticks without a new packet resend the last torques; the
+    controller itself ticks once per sensor packet it uses (its clock follows the frames)."""
+    plant, ctl = process_backends(cfg, ProcessOptions(
+        realtime=True, no_rt=True, hold_stale=True,
+        faults=PacketFaults(stall_tick=100, stall_s=0.020)))
+    command = np.zeros(3)
+    try:
+        for _ in range(200):
+            tau = ctl.step(plant.sensors(), command)
+            plant.advance(tau, 1)
+    finally:
+        cp = ctl.close()
+    rt = cp["runtime"]
+    assert rt["stale"] == "hold" and cp["stale_ticks"] >= 5
+    assert rt["ticks"] == rt["received"] - rt["superseded_packets"]
+    assert rt["watchdog_trips"] == 0  # 20 ms < the 50 ms default
