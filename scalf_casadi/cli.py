@@ -177,8 +177,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         write_metrics(compute_metrics(_empty_log(cfg, NOT_EXITED), cfg), out / "metrics.json")
         stream = LogStream(out / "log.npz")
         try:
-            log = simulate(cfg, progress=not args.quiet, checkpoint=stream.write,
-                           observer=recorder, process=_process_options(args))
+            process = _process_options(args)
+            # Real-time: no log parts written during the run (a write stalls the plant side
+            # past scalf_rt's watchdog); the log is written at the end, or when it fails.
+            realtime = process is not None and process.realtime
+            log = simulate(cfg, progress=not args.quiet,
+                           checkpoint=None if realtime else stream.write, observer=recorder,
+                           process=process)
         except (Exception, KeyboardInterrupt) as exc:
             _keep_partial(exc, cfg, out, stream, recorder, signals, args.quiet)
         try:

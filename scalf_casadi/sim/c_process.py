@@ -272,6 +272,8 @@ class ProcessController:
         self._rt_tick_s: float | None = None  # a timer tick of scalf_rt, monotonic s
         self._last_start: float | None = None
         self.summary: dict | None = None
+        self.max_gap_s = 0.0  # the longest time between two sensor packets, s
+        self._last_send_ns = 0
 
     # -- ControllerBackend ---------------------------------------------------------------
 
@@ -323,6 +325,9 @@ class ProcessController:
     def _send(self, packet: bytes) -> float:
         """Stamps the packet's t_send_ns (CLOCK_MONOTONIC) and sends it; returns the time, s."""
         t_ns = time.monotonic_ns()
+        if self._last_send_ns:
+            self.max_gap_s = max(self.max_gap_s, (t_ns - self._last_send_ns) * 1e-9)
+        self._last_send_ns = t_ns
         buf = bytearray(packet)
         struct.pack_into("<q", buf, 16, t_ns)
         try:
@@ -479,6 +484,8 @@ def summarise(ctl: ProcessController, runtime: dict, exit_code: int | None) -> d
 
     late_packets: torque packets that came after the plant tick they answered (real-time; by
         construction 0 in lock-step) plus sensor packets ``scalf_rt`` got out of order.
+    plant_max_gap_ms: the longest time between two sensor packets the plant side sent, ms
+        (``scalf_rt``'s watchdog fires past ``watchdog_ms``).
     lost_packets: sensor packets ``scalf_rt`` saw missing from the sequence plus ticks whose
         sensor packet no torque packet ever answered (real-time: ``scalf_rt`` skips a packet
         a newer one superseded before its tick; the last tick's answer may be in flight).
@@ -497,6 +504,7 @@ def summarise(ctl: ProcessController, runtime: dict, exit_code: int | None) -> d
         "duplicated_packets": ctl.plant_duplicated + int(rt.get("duplicated_packets", 0)),
         "malformed_packets": ctl.plant_malformed + int(rt.get("malformed_packets", 0)),
         "plant_overruns": ctl.plant_overruns,
+        "plant_max_gap_ms": ctl.max_gap_s * 1e3,
         "stale_ticks": int(rt.get("stale_ticks", 0)),
         "stale_answers": ctl.plant_stale,
         "watchdog_trips": int(rt.get("watchdog_trips", 0)),
