@@ -209,16 +209,15 @@ def _process_options(args: argparse.Namespace) -> Any:
     """``--controller c-process`` [``--realtime``, ``--mpc-thread``]: how ``scalf_rt`` runs
     (None: the controller in this process)."""
     if args.controller != "c-process":
-        if args.realtime or args.mpc_thread or args.hold_stale:
-            raise UsageError("--realtime, --mpc-thread and --hold-stale need --controller "
-                             "c-process")
+        if args.realtime or args.mpc_thread or args.stale:
+            raise UsageError("--realtime, --mpc-thread and --stale need --controller c-process")
         return None
-    if args.hold_stale and not args.realtime:
-        raise UsageError("--hold-stale needs --realtime")
+    if args.stale and not args.realtime:
+        raise UsageError("--stale needs --realtime")
     from scalf_casadi.sim.c_process import ProcessOptions
 
     return ProcessOptions(realtime=args.realtime, mpc_thread=args.mpc_thread,
-                          hold_stale=args.hold_stale)
+                          hold_stale=args.stale != "step")
 
 
 def _keep_partial(exc: BaseException, cfg: Any, out: Path, stream: Any, recorder: Any,
@@ -614,9 +613,11 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--mpc-thread", action="store_true", help="with --controller c-process: "
                    "scalf_rt solves the MPC in a thread of its own (the tick uses the newest "
                    "plan)")
-    s.add_argument("--hold-stale", action="store_true", help="with --realtime: a tick of "
-                   "scalf_rt without new sensors resends the last torques (default: it runs the "
-                   "controller on the last sensors, its clock the wall clock)")
+    s.add_argument("--stale", choices=("hold", "step"), help="with --realtime: what a timer "
+                   "tick of scalf_rt without new sensors does: hold (default) resends the last "
+                   "torques, the controller's clock follows the plant's frames; step runs the "
+                   "controller on the last sensors, its clock the wall clock (a plant that falls "
+                   "behind the wall clock then falls)")
     s.set_defaults(func=_cmd_run)
 
     s = sub.add_parser("bench", help=f"time a {BENCH_SCENARIO} run against the budgets")

@@ -127,7 +127,9 @@ class ProcessOptions:
         hold_stale: real-time: a tick of ``scalf_rt`` without a new sensor packet sends the
             last torques again instead of running the controller on the last packet
             (``scalf_rt --stale hold``): the controller's clock then follows the sensor frames,
-            not the wall clock.
+            not the wall clock. The rehearsal's default: a plant in Python on a shared machine
+            falls behind the wall clock, and a controller stepping on stale frames runs ahead
+            of it (a real plant never falls behind); False is ``scalf_rt``'s own default.
     """
 
     realtime: bool = False
@@ -137,7 +139,7 @@ class ProcessOptions:
     faults: PacketFaults = field(default_factory=PacketFaults)
     reply_wait: float = REPLY_FRACTION
     sync_lead: float = SYNC_LEAD
-    hold_stale: bool = False
+    hold_stale: bool = True
 
 
 def _export(cfg: ScenarioConfig, first_sensors: np.ndarray, first_command: np.ndarray):

@@ -100,9 +100,10 @@ def test_lockstep_stall_changes_nothing(cfg, reference):
 
 def test_realtime_stall_trips_the_watchdog(cfg, runtime):
     """Real-time: a 20 ms stall of the plant side leaves scalf_rt without sensors; with a 5 ms
-    watchdog it latches the safe stop and keeps sending its torques."""
+    watchdog it latches the safe stop and keeps sending its torques (here with the stale
+    ticks stepping the controller, scalf_rt's own default)."""
     plant, ctl = process_backends(cfg, ProcessOptions(
-        realtime=True, no_rt=True, watchdog_ms=5.0,
+        realtime=True, no_rt=True, watchdog_ms=5.0, hold_stale=False,
         faults=PacketFaults(stall_tick=300, stall_s=0.020)))
     command = np.zeros(3)
     safe_stop = []
@@ -123,7 +124,7 @@ def test_realtime_hold_stale_ticks_once_per_sensor_packet(cfg, runtime):
     """--stale hold: scalf_rt's timer ticks without a new packet resend the last torques; the
     controller itself ticks once per sensor packet it uses (its clock follows the frames)."""
     plant, ctl = process_backends(cfg, ProcessOptions(
-        realtime=True, no_rt=True, hold_stale=True,
+        realtime=True, no_rt=True,
         faults=PacketFaults(stall_tick=100, stall_s=0.020)))
     command = np.zeros(3)
     try:
