@@ -177,8 +177,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         write_metrics(compute_metrics(_empty_log(cfg, NOT_EXITED), cfg), out / "metrics.json")
         stream = LogStream(out / "log.npz")
         try:
-            log = simulate(cfg, progress=not args.quiet, checkpoint=stream.write,
-                           observer=recorder)
+            process = _process_options(args)
+            # Real-time: no log parts written during the run (a write stalls the plant side
+            # past scalf_rt's watchdog); the log is written at the end, or when it fails.
+            realtime = process is not None and process.realtime
+            log = simulate(cfg, progress=not args.quiet,
+                           checkpoint=None if realtime else stream.write, observer=recorder,
+                           process=process)
         except (Exception, KeyboardInterrupt) as exc:
             _keep_partial(exc, cfg, out, stream, recorder, signals, args.quiet)
         try:
@@ -198,6 +203,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
                              f"results are in {out}/" + (" (no video)" if recorder else ""),
                              code=signals.exit_code) from None
     return 0
+
+
+def _process_options(args: argparse.Namespace) -> Any:
+    """``--controller c-process`` [``--realtime``, ``--mpc-thread``]: how ``scalf_rt`` runs
+    (None: the controller in this process)."""
+    if args.controller != "c-process":
+        if args.realtime or args.mpc_thread or args.stale:
+            raise UsageError("--realtime, --mpc-thread and --stale need --controller c-process")
+        return None
+    if args.stale and not args.realtime:
+        raise UsageError("--stale needs --realtime")
+    from scalf_casadi.sim.c_process import ProcessOptions
+
+    return ProcessOptions(realtime=args.realtime, mpc_thread=args.mpc_thread,
+                          hold_stale=args.stale != "step")
 
 
 def _keep_partial(exc: BaseException, cfg: Any, out: Path, stream: Any, recorder: Any,
@@ -595,6 +615,20 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--video", action="store_true", help="also write video.mp4 (MuJoCo "
                    "offscreen, 30 fps, 640x480) and snapshots.png (six frames, leg phases)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.add_argument("--controller", choices=("in-process", "c-process"), default="in-process",
+                   help="c-process: the controller as the exported C folder's scalf_rt in its "
+                   "own process, over UDP on loopback (lock-step: one tick per sensor packet)")
+    s.add_argument("--realtime", action="store_true", help="with --controller c-process: the "
+                   "plant against the wall clock at the controller's rate, scalf_rt on its "
+                   "own timer")
+    s.add_argument("--mpc-thread", action="store_true", help="with --controller c-process: "
+                   "scalf_rt solves the MPC in a thread of its own (the tick uses the newest "
+                   "plan)")
+    s.add_argument("--stale", choices=("hold", "step"), help="with --realtime: what a timer "
+                   "tick of scalf_rt without new sensors does: hold (default) resends the last "
+                   "torques, the controller's clock follows the plant's frames; step runs the "
+                   "controller on the last sensors, its clock the wall clock (a plant that falls "
+                   "behind the wall clock then falls)")
     s.set_defaults(func=_cmd_run)
 
     s = sub.add_parser("bench", help=f"time a {BENCH_SCENARIO} run against the budgets")

@@ -94,6 +94,8 @@ DAQP_ARCHIVE = CASADI_DIR / "libdaqpstat.a"
 DAQP_HEADERS = CASADI_DIR / "include" / "daqp"
 DAQP_LICENSE = CASADI_DIR / "include" / "licenses" / "daqp-external" / "LICENSE"
 _DAQP_INCLUDE = re.compile(r'^\s*#\s*include\s*[<"]daqp/', re.MULTILINE)
+RUNTIME_FILES = ("scalf_rt.c", "scalf_packet.h")
+"""The real-time runtime ``scalf_rt`` (``make scalf_rt``), copied from the templates as they are."""
 
 
 class ExportError(RuntimeError):
@@ -252,6 +254,7 @@ def _code_files(controller: Controller, opt_level: str) -> tuple[dict[str, str],
         QP_CMAKE_INCLUDES=" ${CMAKE_CURRENT_SOURCE_DIR}/daqp/include" if daqp else "",
         QP_CMAKE_LIBS=" ${CMAKE_CURRENT_SOURCE_DIR}/daqp/lib/libdaqpstat.a" if daqp else "")
     files["README.md"] = readme_text(controller, daqp)
+    files.update({name: template(f"{name}.in") for name in RUNTIME_FILES})
     return files, daqp
 
 
