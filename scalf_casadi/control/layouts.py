@@ -3,11 +3,9 @@ estimate (FMU variables, log channels, the generated C's offsets)."""
 
 from __future__ import annotations
 
-
-
 from scalf_casadi.conventions import N_JOINTS, N_LEGS
 from scalf_casadi.estimation.com import WINDOW_MAX
-from scalf_casadi.estimation.wrench import (WRENCH_MEMORY, WRENCH_PARAMS)
+from scalf_casadi.estimation.wrench import WRENCH_MEMORY, WRENCH_PARAMS
 from scalf_casadi.layout import Field, Layout
 from scalf_casadi.signals import SENSORS
 

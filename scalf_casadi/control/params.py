@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from scalf_casadi.config import ControllerConfig
+from scalf_casadi.control.layouts import _WRENCH_SHARED, CTRL_PARAMS, MEMORY
 from scalf_casadi.conventions import N_LEGS
-from scalf_casadi.estimation.wrench import (WRENCH_PARAMS, WrenchEstimator)
+from scalf_casadi.estimation.wrench import WRENCH_PARAMS, WrenchEstimator
 from scalf_casadi.kinematics.robot import RobotDescription
 from scalf_casadi.signals import SENSORS
-
-from scalf_casadi.control.layouts import CTRL_PARAMS, MEMORY, _WRENCH_SHARED
 
 
 def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndarray:

@@ -2,28 +2,45 @@
 
 from __future__ import annotations
 
-
 import casadi as ca
 
-from scalf_casadi.control.contact import (contact_update, foot_clearance, foot_resting,
-                                          late_swing_time)
+from scalf_casadi.control.contact import (
+    contact_update,
+    foot_clearance,
+    foot_resting,
+    late_swing_time,
+)
 from scalf_casadi.control.gait import strike_shift, trot_phase
+from scalf_casadi.control.layouts import _WRENCH_SHARED, AUX, CTRL_PARAMS, ESTIMATE, MEMORY
 from scalf_casadi.control.stand import distribute_wrench, stand_wrench
-from scalf_casadi.control.swing import (landing_point, swing_reference, velocity_integral,
-                                        virtual_model_force)
+from scalf_casadi.control.swing import (
+    landing_point,
+    swing_reference,
+    velocity_integral,
+    virtual_model_force,
+)
 from scalf_casadi.conventions import GRAVITY, N_JOINTS, N_LEGS, TROT_PAIRS
-from scalf_casadi.estimation.attitude import (correct_attitude, predict_attitude,
-                                              trunk_acceleration)
+from scalf_casadi.estimation.attitude import correct_attitude, predict_attitude, trunk_acceleration
 from scalf_casadi.estimation.com import clamp_com, update_c_x, update_c_y
 from scalf_casadi.estimation.joint_velocity import difference_velocity
 from scalf_casadi.estimation.payload import (
-    COLLECTING, IDLE, SETTLING, eq24_solution, eq24_terms, settled_trigger,
+    COLLECTING,
+    IDLE,
+    SETTLING,
+    eq24_solution,
+    eq24_terms,
+    settled_trigger,
 )
 from scalf_casadi.estimation.state_estimator import estimate_trunk, odometry_trust
 from scalf_casadi.estimation.terrain import terrain_angles, terrain_rotation, terrain_step
 from scalf_casadi.estimation.torque_offset import torque_offset_step
-from scalf_casadi.estimation.wrench import (WRENCH_INPUT, WRENCH_MEMORY, WRENCH_OUTPUT,
-                                            WRENCH_PARAMS, build_wrench_function)
+from scalf_casadi.estimation.wrench import (
+    WRENCH_INPUT,
+    WRENCH_MEMORY,
+    WRENCH_OUTPUT,
+    WRENCH_PARAMS,
+    build_wrench_function,
+)
 from scalf_casadi.kinematics.leg import contact_point_forces_from_torques, leg_kinematics_function
 from scalf_casadi.kinematics.leg_dynamics import leg_dynamics_function
 from scalf_casadi.kinematics.robot import RobotDescription
@@ -31,8 +48,6 @@ from scalf_casadi.model.state import MPC_INPUT, TRUNK_STATE
 from scalf_casadi.model.trunk import gravity_vector
 from scalf_casadi.rotations import quat_to_rot, rot_to_rpy, rot_z
 from scalf_casadi.signals import COMMAND, SENSORS
-
-from scalf_casadi.control.layouts import (AUX, CTRL_PARAMS, ESTIMATE, MEMORY, _WRENCH_SHARED)
 
 
 def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
