@@ -1,4 +1,4 @@
-"""Contact-aware stance (beyond the paper; issue 8, push recovery and the realistic start edge).
+"""Contact-aware stance (beyond the paper; for push recovery and the realistic start edge).
 
 The trot schedule (control/gait.py) is a pure clock: at the scheduled touchdown the new pair
 gets the MPC's forces (eq. 5-9) and the leg odometry's weight whether or not its feet touched.
@@ -41,7 +41,7 @@ def foot_clearance(p_BF, R_WB, height, foot_radius, normal=None) -> ca.SX:
         R_WB: (3, 3) estimated trunk orientation.
         height: trunk-centre height above the ground (the stance feet), m.
         foot_radius: m.
-        normal: (3,) unit normal of the estimated ground, W (issue 10; None: flat, world z);
+        normal: (3,) unit normal of the estimated ground, W (terrain; None: flat, world z);
             the clearance and ``height`` are then taken along it.
     """
     def up(v):
@@ -51,7 +51,7 @@ def foot_clearance(p_BF, R_WB, height, foot_radius, normal=None) -> ca.SX:
 
 
 def foot_resting(p_BF, J_stack, dq, R_WB, gyro, v_W, clearance, speed_max, reach) -> ca.SX:
-    """Feet (4,) at rest in W near the estimated ground (issue 10): speed below ``speed_max``
+    """Feet (4,) at rest in W near the estimated ground (uneven terrain): speed below ``speed_max``
     (m/s) and clearance below ``reach`` (m).
 
     On uneven ground (a ramp's kink) a foot can stand on ground higher than the plane the

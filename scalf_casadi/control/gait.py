@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from scalf_casadi.conventions import TROT_PAIRS
+from scalf_casadi.conventions import N_LEGS, TROT_PAIRS
 
 STAND = -1
 """Pair index while all four feet stand."""
@@ -72,7 +72,7 @@ def trot_phase_function() -> ca.Function:
 
 def strike_shift(shift_prev, trotting, t_switch, t_swing, v_err_y, threshold, swing_min,
                  remaining) -> ca.SX:
-    """Phase shift of the trot clock after a lateral strike (beyond the paper; issue 8), s.
+    """Phase shift of the trot clock after a lateral strike (beyond the paper; push recovery), s.
 
     The schedule runs on ``t + shift``. When the lateral velocity error |v_y - v_d,y| (H, m/s)
     passes ``threshold`` while the swing pair has swung at least ``swing_min`` (s) and more than
@@ -89,3 +89,12 @@ def strike_shift(shift_prev, trotting, t_switch, t_swing, v_err_y, threshold, sw
     jump = ca.logic_and(ca.logic_and(trotting, ca.fabs(v_err_y) > threshold),
                         ca.logic_and(t_swing >= swing_min, t_switch > remaining))
     return shift_prev + ca.if_else(jump, t_switch - remaining, 0)
+
+
+def stance_of_pair(pair) -> list:
+    """Stance flags (4 expressions) of a pair index (0 A, 1 B)."""
+    out = [0] * N_LEGS
+    for p, legs in enumerate(TROT_PAIRS):
+        for leg in legs:
+            out[leg] = pair if p == 1 else 1 - pair
+    return out

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from scalf_casadi.config import ControllerConfig
-from scalf_casadi.control.layouts import _WRENCH_SHARED, CTRL_PARAMS, MEMORY
+from scalf_casadi.control.layouts import CTRL_PARAMS, MEMORY
 from scalf_casadi.conventions import N_LEGS
-from scalf_casadi.estimation.wrench import WRENCH_PARAMS, WrenchEstimator
+from scalf_casadi.estimation.wrench import WRENCH_PARAMS, WRENCH_SHARED, WrenchEstimator
 from scalf_casadi.kinematics.robot import RobotDescription
 from scalf_casadi.signals import SENSORS
 
@@ -47,7 +47,7 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         **{"wrench_" + f.name: v for f, v in zip(
             WRENCH_PARAMS.fields,
             WRENCH_PARAMS.unpack(wrench_estimator(cfg, robot).params_vector()).values())
-           if f.name not in _WRENCH_SHARED},
+           if f.name not in WRENCH_SHARED},
         torque_offset_time=cfg.wrench.torque_offset_time, actuator_lag=cfg.wrench.actuator_lag,
         contact_aware=float(cfg.gait.contact_aware), contact_clearance=cfg.gait.contact_clearance,
         contact_timeout=cfg.gait.contact_timeout, strike_error=cfg.gait.strike_error,
@@ -76,7 +76,7 @@ def learn_guard(cfg: ControllerConfig, robot: RobotDescription) -> float:
 
 def wrench_estimator(cfg: ControllerConfig, robot: RobotDescription) -> WrenchEstimator:
     """The wrench estimator's description from ``controller.wrench.*``, the tick, the trunk
-    inertia and the nominal mass (issue 9)."""
+    inertia and the nominal mass."""
     w = cfg.wrench
     names = ("c_z", "r_imu", "filter_tau", "sigma_force", "sigma_moment", "q_mass", "q_com",
              "min_support", "detect_mass", "cusum_threshold", "hold_time", "baseline_time",
@@ -103,9 +103,10 @@ def initial_memory(cfg: ControllerConfig) -> np.ndarray:
 
 SWITCH_GUARD_S = 0.10
 """Scalf-III's ``controller.wrench.switch_guard`` (the parameter ``switch_guard``): the wrench
-estimator neither learns nor tests for events this long after each stance switch, s: three of its filter time constants (60 ms, measured with the clock gait) plus the ~40 ms by
-which the contact-aware stance lands later under the realistic plant (control/contact.py).
+estimator neither learns nor tests for events this long after each stance switch, s: three of
+its filter time constants (60 ms, measured with the clock gait) plus the ~40 ms by which the
+contact-aware stance lands later under the realistic plant (control/contact.py).
 Set on tuning cases (com-offset seeds 0 and 3, realistic trot-forward, prototype
 trot-sideways): with 60 ms the merged gait left V-A's wrench c_x 0.64-1.1 cm off; 90-100 ms
-0.26-0.44 cm. See :func:`_wrench_estimate`."""
+0.26-0.44 cm. See the wrench estimator's stage (estimation/wrench.py)."""
 

@@ -7,7 +7,7 @@ eq. 11   x_sw(k+1) = x_sw(k) + (x_land - x_sw(k)) / (T/2 - t) * dt   (same for y
          z_sw(t) = -H + r_foot + h_step sin(2 pi t / T)
 VMC      F_H = K_p (p_ref - p) + K_d (v_ref - v)     (a Cartesian spring-damper on the foot)
 
-Going beyond the paper (push recovery, issue 8; off with ``k_cp = 0``), eq. 10 gets a
+Going beyond the paper (push recovery; off with ``k_cp = 0``), eq. 10 gets a
 capture-point term on the part of the velocity error beyond a dead zone e_0:
 
 eq. 10+  [x, y]_land += k_cp sqrt(H_b / g) dz(v - v_d, e_0),   dz(e, e_0) = sign(e) max(|e| - e_0, 0)

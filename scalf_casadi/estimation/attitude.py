@@ -1,4 +1,4 @@
-"""Attitude from gyro and accelerometer: a Mahony-type complementary filter (issue 8).
+"""Attitude from gyro and accelerometer: a Mahony-type complementary filter.
 
 Beyond the paper (which reads the attitude from the robot's AHRS): the controller keeps its own
 orientation estimate ``q_WB`` (quaternion [w, x, y, z]) and gyro-bias estimate ``b`` (rad/s, B)

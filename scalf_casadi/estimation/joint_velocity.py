@@ -1,4 +1,4 @@
-"""Joint velocities from the joint angles: a low-passed backward difference (issue 8).
+"""Joint velocities from the joint angles: a low-passed backward difference.
 
 Beyond the paper (which reads joint velocities from sensors): without velocity sensors the
 controller differentiates its (encoder-quantised) joint angles and low-passes the result::

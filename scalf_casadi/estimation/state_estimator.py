@@ -8,7 +8,7 @@
   ``r * w_calf`` over a stationary contact point (0.02 m/s of bias at 0.5 m/s without it).
 - Height above the stance feet: ``-(R_WB p_BF)_z + foot radius`` averaged over stance legs,
   blended with the integrated vertical velocity (gain ``height_gain``). On inclined ground
-  (issue 10, ``normal`` = the terrain estimate's unit normal n) both are taken along n:
+  (terrain estimation, ``normal`` = the terrain estimate's unit normal n) both are taken along n:
   ``-n . (R_WB p_BF) + foot radius`` and ``n . v`` (and the foot's rolling term about
   ``r n``), so the height is the trunk centre's distance
   from the estimated ground plane under it (with n = e_z: the flat-ground expressions).
@@ -24,7 +24,6 @@ import casadi as ca
 
 from scalf_casadi.conventions import GRAVITY, N_LEGS
 from scalf_casadi.rotations import quat_to_rot, rot_to_rpy
-
 
 TRUST_RAMP = 0.15
 """Fraction of the stance phase over which a leg's odometry weight ramps from 0 to 1 after

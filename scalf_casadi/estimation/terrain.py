@@ -1,4 +1,4 @@
-"""Terrain estimation from the stance feet (issue 10): the ground plane, alpha and beta of eq. 1.
+"""Terrain estimation from the stance feet: the ground plane, alpha and beta of eq. 1.
 
 Sensors only: the contact point of every stance foot, from leg kinematics and the estimated trunk
 pose, is kept per leg in a world-fixed odometry frame; a plane is fitted through the four latest

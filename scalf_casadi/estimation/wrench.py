@@ -87,9 +87,18 @@ import casadi as ca
 import numpy as np
 
 from scalf_casadi.conventions import GRAVITY, N_LEGS, TROT_PAIRS
-from scalf_casadi.estimation.events import (EVENT_IMPACT, EVENT_LOAD, EVENT_NONE, EVENT_UNLOAD,
-                                            chi_square, cusum_step)
+from scalf_casadi.estimation.events import (
+    EVENT_IMPACT,
+    EVENT_LOAD,
+    EVENT_NONE,
+    EVENT_UNLOAD,
+    chi_square,
+    cusum_step,
+)
+from scalf_casadi.estimation.mass_com import MASS_COM, TICK_PARAMS
 from scalf_casadi.layout import Field, Layout
+from scalf_casadi.signals import SENSORS
+from scalf_casadi.stage import Stage, pick
 
 WRENCH_INPUT = Layout("wrench_input", [
     Field("t", 1, "s", "controller time (stamps the events)"),
@@ -189,17 +198,17 @@ WRENCH_MEMORY = Layout("wrench_memory", [
           "component (the impact test's scale, at least the noise model's)"),
     Field("base_age", 3, "s", "time each stance pattern's baseline has learnt [four feet, "
           "pair A, pair B]"),
-    # Event timing (issue 9 events): noise-scaled vertical test.
+    # Event timing: noise-scaled vertical test.
     Field("var_z", 1, "N^2", "running variance of the tested vertical innovation e_z minus its "
           "pattern's baseline (scales the load/unload test's drift and threshold; 0 unlearnt)"),
     Field("var_z_age", 1, "s", "time var_z has learnt (a cumulative mean until VAR_TIME_S)"),
-    # Payload reference (issue 9, payload mass and position; see REF_STAGES): [m, c_x, c_y]
+    # Payload reference (payload mass and position; see REF_STAGES): [m, c_x, c_y]
     # sampled every REF_PERIOD_S, newest first, held while a load/unload is suspected.
     Field("ref_m", 6, "kg", "mass estimate of each reference stage, newest first"),
     Field("ref_c", 12, "m", "CoM estimate [c_x, c_y] of each stage, stacked, B"),
     Field("ref_t", 6, "s", "controller time each stage was sampled (1e9: empty)"),
     Field("ref_left", 1, "s", "time to the next reference sample"),
-    # Guard bridge (issue 9, load latency; see BRIDGE_SIGMAS): the last tested innovation.
+    # Guard bridge (load latency; see BRIDGE_SIGMAS): the last tested innovation.
     Field("e_hold", 1, "N", "the load/unload test's last innovation before a stance switch's "
           "guard (the CUSUM carries it through the guard)"),
 ])
@@ -207,16 +216,16 @@ WRENCH_MEMORY = Layout("wrench_memory", [
 
 WRENCH_OUTPUT = Layout("wrench_output", [
     Field("m", 1, "kg", "total supported mass estimate (robot + payloads)"),
-    Field("sigma_m", 1, "kg", "its standard deviation"),
+    Field("sigma_m", 1, "kg", "std of the mass"),
     Field("c", 2, "m", "CoM estimate [c_x, c_y] relative to the trunk centre, B"),
-    Field("sigma_c", 2, "m", "their standard deviations"),
+    Field("sigma_c", 2, "m", "std of c_x, c_y"),
     Field("m_pyl", 1, "kg", "last payload change m - m_old (< 0 unload; 0 before any)"),
-    Field("p_pyl", 2, "m", "position of that payload (m c - m_old c_old) / m_pyl, B"),
+    Field("p_pyl", 2, "m", "position of the last payload change (m c - m_old c_old) / m_pyl, B"),
     Field("event", 1, "", "event confirmed this tick: 0 none, 1 load, 2 unload, 3 impact"),
     Field("event_time", 1, "s", "estimated onset of that event (-1 none)"),
     Field("state", 1, "", "0 learning, 1 load/unload suspected, 2 impact hold-off, 3 no support"),
+    Field("chi2", 1, "1", "chi-square of the horizontal force innovation"),
     Field("innov_z", 1, "N", "vertical force innovation (low-passed), W"),
-    Field("chi2_h", 1, "1", "chi-square of the horizontal force innovation"),
     Field("innov_c", 3, "N m", "moment innovation y - H c, B"),
     Field("k_f", 2, "N m, N m s/rad", "joint friction estimate [Coulomb, viscous]"),
     Field("m_base", 1, "kg", "mass before the first load/unload (m until then), refined"),
@@ -780,6 +789,131 @@ def build_wrench_function() -> ca.Function:
         m=m_new, sigma_m=ca.sqrt(Pm + P["sigma_floor"][0] ** 2), c=c_new,
         sigma_c=ca.sqrt(ca.vertcat(Pc_vec[0], Pc_vec[2]) + P["sigma_floor"][1] ** 2),
         m_pyl=m_pyl, p_pyl=p_pyl, event=event, event_time=event_time, state=state,
-        innov_z=e_z, chi2_h=chi2, innov_c=innov_c, k_f=k_f_new, m_base=m_base))
+        innov_z=e_z, chi2=chi2, innov_c=innov_c, k_f=k_f_new, m_base=m_base))
     return ca.Function("wrench_estimator", [mem, inp, par], [mem_next, out],
                        ["mem", "inputs", "params"], ["mem_next", "out"])
+
+
+# --- The estimator as a stage of controller_sense -------------------------------------------
+
+WRENCH_SHARED = {"dt": "dt", "m_nominal": "trunk_mass"}
+"""Estimator parameters that are controller parameters already (name -> controller parameter)."""
+WRENCH_LATE = ("sigma_friction", "friction_velocity")
+"""Estimator parameters added later: their block is at the end of the controller parameters."""
+
+WRENCH_CTRL_PARAMS = Layout("wrench_ctrl_params", [
+    *[Field("wrench_" + f.name, f.size, f.unit, "wrench estimator: " + f.doc)
+      for f in WRENCH_PARAMS.fields if f.name not in WRENCH_SHARED],
+    Field("switch_guard", 1, "s", "wrench estimator: no learning nor event test this long after "
+          "each stance switch"),
+    Field("learn_guard", 1, "s", "wrench estimator: no learning this long after each stance "
+          "switch (switch_guard for light legs, 0 for heavy legs with their dynamics removed; "
+          "the event tests keep switch_guard)"),
+    Field("wrench_payload_height", 1, "m", "wrench estimator: assumed CoM height of an "
+          "identified payload above the trunk centre, B (c_z = (m_r c_z + m_pyl h) / m)"),
+])
+"""The estimator's parameters as controller parameters (``wrench_<name>`` for
+:data:`WRENCH_PARAMS`, and the stage's own)."""
+
+WRENCH_STAGE_MEMORY = Layout("wrench_stage_memory", [
+    Field("wrench", WRENCH_MEMORY.size, "", "wrench estimator memory (layout WRENCH_MEMORY)"),
+    Field("wrench_m_r", 1, "kg", "wrench mass estimate before the first load/unload"),
+])
+"""The estimator's memory as controller memory fields."""
+
+WRENCH_STAGE_INPUTS = Layout("wrench_stage_inputs", [
+    Field("inputs.sensors", SENSORS.size, "", "the sensor frame (acc: IMU specific force, B)"),
+    Field("gait.t", 1, "s", "controller time"),
+    Field("gait.trotting", 1, "1", "1 while trotting"),
+    Field("gait.t_switch", 1, "s", "time until the standing pair lifts off"),
+    Field("contact.contact", N_LEGS, "1", "scheduled stance legs in contact"),
+    Field("trunk.R_WB", 9, "1", "trunk attitude R_WB (column-major)"),
+    Field("trunk.w_B", 3, "rad/s", "angular velocity, B"),
+    Field("trunk.p_BF", 3 * N_LEGS, "m", "foot-centre positions relative to the trunk centre, "
+          "stacked by leg, B"),
+    Field("terrain.n", 3, "1", "estimated unit normal of the ground, W"),
+    Field("legs.F_corr", 3 * N_LEGS, "N", "ground force on each foot from eq. 20 of the "
+          "offset-corrected torques, B"),
+    Field("legs.F_coulomb", 3 * N_LEGS, "N / (N m)", "eq. 20 of tanh(dq / friction_velocity), B"),
+    Field("legs.F_viscous", 3 * N_LEGS, "N / (N m s/rad)", "eq. 20 of dq, B"),
+])
+"""What the estimator's stage reads from the earlier stages of the tick."""
+
+
+def _wrench_body(M, s, P):
+    """The estimator's tick inside ``controller_sense`` (docs/theory.md recipe): its inputs from
+    the stage's, the payload-aware c_z, and (m_r, m_pyl) for :data:`MASS_COM`."""
+    S = SENSORS.unpack(s["inputs.sensors"])
+    R_WB = ca.reshape(s["trunk.R_WB"], 3, 3)
+    contact, normal_W, t = s["contact.contact"], s["terrain.n"], s["gait.t"]
+    F_B = s["legs.F_corr"]                                                   # eq. 20
+    p_BF = s["trunk.p_BF"]
+    # Ground forces of the stance feet in contact (a swing leg's, or a late stance leg's, J^-T tau
+    # is its swing force, control/contact.py) and
+    # the contact points (foot centre minus the foot radius along the ground normal), W axes.
+    f_W = ca.vertcat(*[contact[i] * (R_WB @ F_B[3 * i:3 * i + 3]) for i in range(N_LEGS)])
+    # Switch guard: with an actuator lag the old pair unloads ~10-15 ms after the scheduled
+    # switch, so for a moment the scheduled forces miss (or, with a force-based contact test,
+    # double count) ~700 N; measured on trot-in-place (realistic plant) as a chi-square of
+    # 260-680 at every switch (impact alarms). For switch_guard after a switch the estimator
+    # gets zero stance weights: no update, no event test (its low-passes keep running).
+    since = P["period"] / 2 - s["gait.t_switch"]
+    guard = ca.logic_and(s["gait.trotting"], since < P["switch_guard"])
+    # Split guard: the event tests keep switch_guard, the learning its own (learn_guard).
+    learn_off = ca.logic_and(s["gait.trotting"], since < P["learn_guard"])
+    stance_w = contact * (1 - learn_off)
+    # contact points along the estimated ground normal ``normal_W`` (3,) W
+    r_W = ca.vertcat(*[R_WB @ p_BF[3 * i:3 * i + 3] - P["foot_radius"] * normal_W
+                       for i in range(N_LEGS)])
+    # Friction patterns (the friction-aware balance): eq. 20 of tanh(dq / v) and of dq (dq: the
+    # selected joint velocities), for the feet in contact, W axes.
+    P_c, P_v = s["legs.F_coulomb"], s["legs.F_viscous"]
+    phi_c_W = ca.vertcat(*[contact[i] * (R_WB @ P_c[3 * i:3 * i + 3]) for i in range(N_LEGS)])
+    phi_v_W = ca.vertcat(*[contact[i] * (R_WB @ P_v[3 * i:3 * i + 3]) for i in range(N_LEGS)])
+    inputs = WRENCH_INPUT.pack_sx(dict(t=t, stance=stance_w, f_W=f_W, r_W=r_W, acc=S["acc"],
+                                       gyro=s["trunk.w_B"], R_WB=ca.reshape(R_WB.T, 9, 1),
+                                       phi_c_W=phi_c_W, phi_v_W=phi_v_W,
+                                       event_guard=guard))
+    # Slopes: c_z of trunk + identified payload, the payload at payload_height (last tick's
+    # masses). On inclined ground c_z x F is not ~0 and c_z unobservable (one gravity
+    # direction): a c_z error dz biases c_x by dz tan(slope) (0.56 cm for V-E's 60 kg, 0.125 m
+    # high, on 15 deg); on flat ground nothing changes.
+    W0 = WRENCH_MEMORY.unpack(M["wrench"])
+    _, m_pyl_prev = robot_and_payload(W0["m"], W0["m_base"], W0["n_events"])
+    m_prev = ca.fmax(W0["m"], 1.0)
+    c_z = ((m_prev - m_pyl_prev) * P["wrench_c_z"] + m_pyl_prev * P["wrench_payload_height"]) \
+        / m_prev
+    values = {f.name: P[WRENCH_SHARED.get(f.name, "wrench_" + f.name)]
+              for f in WRENCH_PARAMS.fields}
+    values["c_z"] = c_z
+    params = WRENCH_PARAMS.pack_sx(values)
+    mem_next, out = build_wrench_function()(M["wrench"], inputs, params)
+    o = WRENCH_OUTPUT.unpack(out)
+    W = WRENCH_MEMORY.unpack(mem_next)
+    m_r, m_pyl = robot_and_payload(o["m"], o["m_base"], W["n_events"])
+    return (dict(wrench=mem_next, wrench_m_r=m_r),
+            dict(r_com=ca.vertcat(o["c"], c_z), m_pyl=m_pyl, m_r=m_r, output=out))
+
+
+def robot_and_payload(m, m_base, n_events):
+    """(m_r, m_pyl) of the wrench estimator's total mass ``m`` (kg): m_r is the mass before the
+    first load/unload, refined by the filter since (``m_base``; ``m`` itself before any change,
+    counted in ``n_events`` [load, unload, impact]), and m_pyl = m - m_r."""
+    m_r = ca.if_else((n_events[0] + n_events[1]) < 0.5, m, m_base)
+    return m_r, m - m_r
+
+
+WRENCH_STAGE = Stage(
+    "wrench", "the wrench estimator: mass and CoM from the trunk's Newton-Euler balance, with "
+    "load / unload / impact events (beyond the paper)", "eq. 20 (forces)", _wrench_body,
+    outputs=Layout("wrench_stage_output", [
+        *MASS_COM.fields,
+        Field("output", WRENCH_OUTPUT.size, "", "the estimator's outputs (layout "
+              "WRENCH_OUTPUT)")]),
+    inputs=WRENCH_STAGE_INPUTS, reads=pick(WRENCH_STAGE_MEMORY, "wrench_reads", ["wrench"]),
+    memory=WRENCH_STAGE_MEMORY,
+    params=Layout("wrench_stage_params", [
+        *pick(TICK_PARAMS, "tick", ("dt", "period", "trunk_mass", "foot_radius")).fields,
+        *WRENCH_CTRL_PARAMS.fields]))
+"""The wrench estimator as a stage of ``controller_sense`` (runs every tick, whatever
+``controller.com.method``: logs and the estimate's ``wrench_*`` fields)."""

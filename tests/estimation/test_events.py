@@ -136,7 +136,7 @@ def test_no_false_events_over_a_long_noisy_trot():
     late = seq.t > 1.0
     m_err = res.get("m")[late] - seq.mass[late]
     c_err = res.get("c")[late] - seq.com[late]
-    chi2 = res.get("chi2_h")[late]
+    chi2 = res.get("chi2")[late]
     iz = res.get("innov_z")[late]
     print(f"60 s with biases: events {res.events()}; max chi2 {chi2.max():.1f} (alarm at "
           f"{Runner().est.impact_chi2}); max |innov_z| {np.abs(iz).max():.1f} N (drift "

@@ -1,0 +1,108 @@
+"""A named step of the controller tick: one CasADi function over its own memory and parameters.
+
+A :class:`Stage` is a free function over named blocks (as Pinocchio's algorithms are free
+functions over a model/data pair):
+
+    ``<function_name>(mem, inputs, params) -> (mem_next, out)``
+
+- ``mem`` (layout :attr:`Stage.reads`): the last tick's values of the memory fields it reads,
+- ``inputs`` (layout :attr:`Stage.inputs`): outputs of earlier stages, named ``stage.field``
+  (``tick.sensors`` and ``tick.command`` are the tick's own inputs),
+- ``params`` (layout :attr:`Stage.params`): its block of the parameter vector,
+- ``mem_next`` (layout :attr:`Stage.memory`): the new values of the memory fields it owns,
+- ``out`` (layout :attr:`Stage.outputs`): what later stages (and the tick's outputs) read.
+
+Every field is a field of the tick's flat layouts (same name, size, unit), so a pipeline of
+stages is wired by name (``control/sense.py``), and the table of the docs is generated from the
+stages (:func:`stage_rows`). The function is an SX graph; called from the MX graph of the tick it
+stays a C function of its own in the generated code.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+
+import casadi as ca
+
+from scalf_casadi.layout import Field, Layout
+
+EMPTY = Layout("empty", [])
+"""A layout without fields (a stage that reads no memory, owns none or has no parameters)."""
+
+StageBody = Callable[[dict, dict, dict], tuple[dict, dict]]
+"""``body(mem, inputs, params) -> (mem_next, out)``: dicts of CasADi SX expressions by field
+name (``inputs`` by ``stage.field``)."""
+
+
+def pick(layout: Layout, name: str, names: Iterable[str]) -> Layout:
+    """The layout ``name`` of the fields ``names`` of ``layout`` (in the order given)."""
+    by_name = {f.name: f for f in layout.fields}
+    return Layout(name, [by_name[n] for n in names])
+
+
+def signals(name: str, sources: Iterable[tuple[str, Layout, Iterable[str]]]) -> Layout:
+    """Input layout of a stage: for each (stage name, its outputs, field names) the fields
+    ``stage.field`` with the outputs' sizes, units and docs."""
+    out = []
+    for stage, layout, names in sources:
+        by_name = {f.name: f for f in layout.fields}
+        out += [Field(f"{stage}.{n}", by_name[n].size, by_name[n].unit, by_name[n].doc)
+                for n in names]
+    return Layout(name, out)
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One step of the tick (module doc).
+
+    Attributes:
+        name: short name (``gait``); the CasADi function is :attr:`function_name`.
+        doc: one line: what it computes.
+        equations: the paper's equations it implements ("" if none), e.g. "eq. 10-11".
+        body: the computation (:data:`StageBody`).
+        outputs: what it hands to later stages.
+        inputs: outputs of earlier stages it reads (``stage.field``).
+        reads: memory fields it reads (the last tick's values).
+        memory: memory fields it owns (writes); a field has one owner.
+        params: its block of the parameter vector.
+    """
+
+    name: str
+    doc: str
+    equations: str
+    body: StageBody = field(repr=False, compare=False)
+    outputs: Layout = EMPTY
+    inputs: Layout = EMPTY
+    reads: Layout = EMPTY
+    memory: Layout = EMPTY
+    params: Layout = EMPTY
+
+    @property
+    def function_name(self) -> str:
+        return f"sense_{self.name}"
+
+    @functools.cached_property
+    def function(self) -> ca.Function:
+        """The stage as a named SX function (built once per stage)."""
+        syms = [ca.SX.sym(n, lay.size) for n, lay in
+                (("mem", self.reads), ("inputs", self.inputs), ("params", self.params))]
+        mem_next, out = self.body(self.reads.unpack(syms[0]), self.inputs.unpack(syms[1]),
+                                  self.params.unpack(syms[2]))
+        # cse: identical subexpressions (leg Jacobians, J^-T of eq. 20) are computed once.
+        return ca.Function(self.function_name, syms,
+                           [_pack(self.memory, mem_next), _pack(self.outputs, out)],
+                           ["mem", "inputs", "params"], ["mem_next", "out"], {"cse": True})
+
+
+def _pack(layout: Layout, values: dict) -> ca.SX:
+    return layout.pack_sx(values) if layout.fields else ca.SX(0, 1)
+
+
+def stage_rows(stages: Iterable[Stage]) -> list[tuple[str, str, str, str, str, str]]:
+    """(stage, what, inputs, outputs, memory, equations) of each stage, as Markdown cells."""
+    def names(layout: Layout) -> str:
+        return ", ".join(f"`{f.name}`" for f in layout.fields) or "-"
+    return [(f"`{s.function_name}`", s.doc, names(s.inputs), names(s.outputs), names(s.memory),
+             s.equations or "-") for s in stages]
