@@ -3,14 +3,18 @@
 A :class:`Stage` is a free function over named blocks (as Pinocchio's algorithms are free
 functions over a model/data pair):
 
-    ``<function_name>(mem, inputs, params) -> (mem_next, out)``
+    ``body(mem, inputs, params) -> (mem_next, out)``
 
-- ``mem`` (layout :attr:`Stage.reads`): the last tick's values of the memory fields it reads,
-- ``inputs`` (layout :attr:`Stage.inputs`): outputs of earlier stages, named ``stage.field``
+- ``mem`` (fields :attr:`Stage.reads`): the last tick's values of the memory fields it reads,
+- ``inputs`` (fields :attr:`Stage.inputs`): outputs of earlier stages, named ``stage.field``
   (``tick.sensors`` and ``tick.command`` are the tick's own inputs),
-- ``params`` (layout :attr:`Stage.params`): its block of the parameter vector,
+- ``params`` (fields :attr:`Stage.params`): its block of the parameter vector,
 - ``mem_next`` (layout :attr:`Stage.memory`): the new values of the memory fields it owns,
 - ``out`` (layout :attr:`Stage.outputs`): what later stages (and the tick's outputs) read.
+
+As a CasADi function (:meth:`Stage.function`) it takes the tick's whole memory and parameter
+vectors and the whole output vectors of the stages it reads, and picks its fields itself: the
+tick calls it on pointers to its buffers, without copying.
 
 Every field is a field of the tick's flat layouts (same name, size, unit), so a pipeline of
 stages is wired by name (``control/sense.py``), and the table of the docs is generated from the
@@ -20,8 +24,7 @@ stays a C function of its own in the generated code.
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -83,17 +86,42 @@ class Stage:
     def function_name(self) -> str:
         return f"sense_{self.name}"
 
-    @functools.cached_property
-    def function(self) -> ca.Function:
-        """The stage as a named SX function (built once per stage)."""
-        syms = [ca.SX.sym(n, lay.size) for n, lay in
-                (("mem", self.reads), ("inputs", self.inputs), ("params", self.params))]
-        mem_next, out = self.body(self.reads.unpack(syms[0]), self.inputs.unpack(syms[1]),
-                                  self.params.unpack(syms[2]))
+    @property
+    def sources(self) -> tuple[str, ...]:
+        """The stages whose outputs it reads, in the order of :attr:`inputs`."""
+        return tuple(dict.fromkeys(n.split(".", 1)[0] for n in self.inputs.names))
+
+    def function(self, memory: Layout, params: Layout, sources: Mapping[str, Layout]
+                 ) -> ca.Function:
+        """The stage as a named SX function over whole vectors, so that the tick hands it
+        pointers (no copies): ``(mem, params, <source>...) -> (mem_next, out)``, ``mem`` of
+        layout ``memory`` (the tick's memory), ``params`` of ``params`` (the tick's
+        parameters) and one output vector of each stage of :attr:`sources` (layouts
+        ``sources``). The body sees only the fields the stage declares."""
+        mem, par = ca.SX.sym("mem", memory.size), ca.SX.sym("params", params.size)
+        src = {name: ca.SX.sym(name, sources[name].size) for name in self.sources}
+
+        def fields(layout: Layout, flat: Layout, vec: ca.SX, prefix: str = "") -> dict:
+            out = {}
+            for f in layout.fields:
+                name = f.name[len(prefix):]
+                part = vec[flat.slice(name)]
+                if part.numel() != f.size:
+                    raise ValueError(f"{self.name}: {f.name} has {part.numel()} values in "
+                                     f"{flat.name}, {f.size} declared")
+                out[f.name] = part
+            return out
+
+        s_in = {}
+        for name in self.sources:
+            block = Layout(name, [f for f in self.inputs.fields if f.name.startswith(name + ".")])
+            s_in.update(fields(block, sources[name], src[name], name + "."))
+        mem_next, out = self.body(fields(self.reads, memory, mem), s_in,
+                                  fields(self.params, params, par))
         # cse: identical subexpressions (leg Jacobians, J^-T of eq. 20) are computed once.
-        return ca.Function(self.function_name, syms,
+        return ca.Function(self.function_name, [mem, par, *src.values()],
                            [_pack(self.memory, mem_next), _pack(self.outputs, out)],
-                           ["mem", "inputs", "params"], ["mem_next", "out"], {"cse": True})
+                           ["mem", "params", *src], ["mem_next", "out"], {"cse": True})
 
 
 def _pack(layout: Layout, values: dict) -> ca.SX:

@@ -34,7 +34,7 @@ from scalf_casadi.estimation.mass_com import MASS_COM
 from scalf_casadi.estimation.paper import PAPER_DIAGNOSTICS, PAPER_STAGE
 from scalf_casadi.estimation.wrench import WRENCH_OUTPUT, WRENCH_STAGE
 from scalf_casadi.kinematics.robot import RobotDescription
-from scalf_casadi.layout import Layout
+from scalf_casadi.layout import Field, Layout
 from scalf_casadi.signals import COMMAND, SENSORS
 from scalf_casadi.stage import Stage, stage_rows
 
@@ -61,6 +61,11 @@ _AUX_SOURCES = {"tau_free": "handover.tau_free", "force_map": "swing.force_map",
 """Hand-over field -> the stage output it is."""
 
 
+TICK = Layout("tick", [Field("sensors", SENSORS.size, "", "the sensor frame"),
+                      Field("command", COMMAND.size, "m/s, rad/s", "the command")])
+"""The tick's own inputs, as the outputs of a stage ``tick`` (``tick.sensors``, ...)."""
+
+
 def _gather(layout: Layout, values: dict) -> ca.MX:
     parts = []
     for f in layout.fields:
@@ -68,35 +73,41 @@ def _gather(layout: Layout, values: dict) -> ca.MX:
         if v.numel() != f.size:
             raise ValueError(f"{layout.name}.{f.name}: {v.numel()} values, expected {f.size}")
         parts.append(v)
-    return ca.vertcat(*parts) if parts else ca.MX(0, 1)
+    return ca.vertcat(*parts)
 
 
 def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     """``controller_sense`` (mem, sensors, command, params) -> (mem_next, mpc_input, due, aux,
-    estimate): the stages of :func:`sense_stages`, wired by name. Memory fields no stage owns
-    (those of ``controller_actuate``) pass through."""
+    estimate): the stages of :func:`sense_stages`, wired by name. Each stage reads the whole
+    memory and parameter vectors and the output vectors of the stages it reads; memory fields
+    no stage owns (those of ``controller_actuate``) pass through."""
     mem = ca.MX.sym("mem", MEMORY.size)
     sens = ca.MX.sym("sensors", SENSORS.size)
     cmd = ca.MX.sym("command", COMMAND.size)
     par = ca.MX.sym("params", CTRL_PARAMS.size)
-    M, P = MEMORY.unpack(mem), CTRL_PARAMS.unpack(par)
-    signals = {"tick.sensors": sens, "tick.command": cmd}
+    layouts, outputs = {"tick": TICK}, {"tick": ca.vertcat(sens, cmd)}
     written: dict[str, ca.MX] = {}
     for st in sense_stages(robot, height):
-        m_next, out = st.function(_gather(st.reads, M), _gather(st.inputs, signals),
-                                  _gather(st.params, P))
+        f = st.function(MEMORY, CTRL_PARAMS, {s: layouts[s] for s in st.sources})
+        m_next, outputs[st.name] = f(mem, par, *[outputs[s] for s in st.sources])
+        layouts[st.name] = st.outputs
         for name, value in st.memory.unpack(m_next).items():
             if name in written:
                 raise ValueError(f"memory field {name!r} has two owners")
             written[name] = value
-        signals.update({f"{st.name}.{k}": v for k, v in st.outputs.unpack(out).items()})
-    wrench = WRENCH_OUTPUT.unpack(signals["wrench.output"])
-    est = {**{k: signals[v] for k, v in _ESTIMATE_SOURCES.items()},
+
+    def signal(name: str) -> ca.MX:
+        stage, field = name.split(".", 1)
+        return outputs[stage][layouts[stage].slice(field)]
+
+    wrench = WRENCH_OUTPUT.unpack(signal("wrench.output"))
+    est = {**{k: signal(v) for k, v in _ESTIMATE_SOURCES.items()},
            **{"wrench_" + n: wrench[n] for n in ESTIMATE_WRENCH}}
+    M = MEMORY.unpack(mem)
     mem_next = _gather(MEMORY, {f.name: written.get(f.name, M[f.name]) for f in MEMORY.fields})
-    aux = _gather(AUX, {k: signals[v] for k, v in _AUX_SOURCES.items()})
+    aux = _gather(AUX, {k: signal(v) for k, v in _AUX_SOURCES.items()})
     return ca.Function("controller_sense", [mem, sens, cmd, par],
-                       [mem_next, signals["mpc_input.mpc_input"], signals["mpc_input.due"], aux,
+                       [mem_next, signal("mpc_input.mpc_input"), signal("mpc_input.due"), aux,
                         _gather(ESTIMATE, est)],
                        ["mem", "sensors", "command", "params"],
                        ["mem_next", "mpc_input", "due", "aux", "estimate"])
