@@ -22,14 +22,22 @@ only logic outside them is "call ``mpc_step`` if ``due``".
 
 from __future__ import annotations
 
-from scalf_casadi.control.layouts import (AUX, CTRL_PARAMS, ESTIMATE,  # noqa: F401
-                                          FAULT_KINDS, MEMORY)
-from scalf_casadi.control.params import (SWITCH_GUARD_S, controller_params,  # noqa: F401
-                                         initial_memory, learn_guard, wrench_estimator)
-from scalf_casadi.control.runtime import (FORCED_FAILURE, BackendUnavailable,  # noqa: F401
-                                          Controller, ControllerProblem, FunctionLoader,
-                                          VmFunction, controller_functions)
-from scalf_casadi.control.sense import (build_sense_function, pipeline_table,  # noqa: F401
-                                        sense_stages)
-from scalf_casadi.control.stages.actuate import (_swing_lead,  # noqa: F401
-                                                 build_actuate_function)
+from scalf_casadi.control.layouts import AUX, CTRL_PARAMS, ESTIMATE, FAULT_KINDS, MEMORY  # noqa: F401
+from scalf_casadi.control.params import (  # noqa: F401
+                                          SWITCH_GUARD_S,
+                                          controller_params,
+                                          initial_memory,
+                                          learn_guard,
+                                          wrench_estimator,
+)
+from scalf_casadi.control.runtime import (  # noqa: F401
+                                          FORCED_FAILURE,
+                                          BackendUnavailable,
+                                          Controller,
+                                          ControllerProblem,
+                                          FunctionLoader,
+                                          VmFunction,
+                                          controller_functions,
+)
+from scalf_casadi.control.sense import build_sense_function, pipeline_table, sense_stages  # noqa: F401
+from scalf_casadi.control.stages.actuate import _swing_lead, build_actuate_function  # noqa: F401

@@ -15,20 +15,9 @@ import functools
 import casadi as ca
 
 from scalf_casadi.control.layouts import AUX, CTRL_PARAMS, ESTIMATE, ESTIMATE_WRENCH, MEMORY
-from scalf_casadi.control.stages import (
-    attitude,
-    com,
-    contact,
-    gait,
-    inputs,
-    joints,
-    legs,
-    mpc_input,
-    stand,
-    swing,
-    terrain,
-    trunk,
-)
+from scalf_casadi.control.stages import (attitude, com, contact, gait, inputs, joints,
+                                         leg_kinematics, legs, mpc_input, stand, swing,
+                                         terrain, trunk)
 from scalf_casadi.control.stages.actuate import build_actuate_function  # noqa: F401
 from scalf_casadi.estimation.mass_com import MASS_COM
 from scalf_casadi.estimation.paper import PAPER_DIAGNOSTICS, PAPER_STAGE
@@ -43,10 +32,10 @@ from scalf_casadi.stage import Stage, stage_rows
 def sense_stages(robot: RobotDescription, height: float) -> tuple[Stage, ...]:
     """The stages of ``controller_sense`` in the order they run. ``height`` (m) places the
     neutral footholds of eq. 10."""
-    return (inputs.STAGE, gait.STAGE, joints.STAGE, contact.stage(robot), attitude.STAGE,
-            trunk.stage(robot), trunk.CORRECTION, trunk.SAFETY, terrain.STAGE, legs.stage(robot),
-            PAPER_STAGE, WRENCH_STAGE, com.STAGE, swing.stage(robot, height), stand.STAGE,
-            mpc_input.STAGE, mpc_input.HANDOVER)
+    return (inputs.STAGE, leg_kinematics.stage(robot), gait.STAGE, joints.STAGE, contact.STAGE,
+            attitude.STAGE, trunk.STAGE, trunk.CORRECTION, trunk.SAFETY, terrain.STAGE,
+            legs.stage(robot), PAPER_STAGE, WRENCH_STAGE, com.STAGE, swing.stage(robot, height),
+            stand.STAGE, mpc_input.STAGE, mpc_input.HANDOVER)
 
 
 _ESTIMATE_SOURCES = {

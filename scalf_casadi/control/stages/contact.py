@@ -8,11 +8,9 @@ import casadi as ca
 from scalf_casadi.control.contact import contact_update, foot_clearance, foot_resting
 from scalf_casadi.control.gait import stance_of_pair
 from scalf_casadi.control.layouts import CTRL_PARAMS, MEMORY
-from scalf_casadi.control.stages import gait, inputs, joints
+from scalf_casadi.control.stages import gait, inputs, joints, leg_kinematics
 from scalf_casadi.conventions import N_LEGS
 from scalf_casadi.estimation.state_estimator import odometry_trust
-from scalf_casadi.kinematics.leg import leg_kinematics_function
-from scalf_casadi.kinematics.robot import RobotDescription
 from scalf_casadi.layout import Field, Layout
 from scalf_casadi.signals import SENSORS
 from scalf_casadi.stage import Stage, pick, signals
@@ -25,15 +23,13 @@ OUTPUTS = Layout("contact_output", [
 ])
 
 
-def stage(robot: RobotDescription) -> Stage:
-    leg_kin = leg_kinematics_function(robot)
-
+def _stage() -> Stage:
     def body(M, s, P):
         S = SENSORS.unpack(s["inputs.sensors"])
         stance, trotting = s["gait.stance"], s["gait.trotting"]
         period = P["period"]
         R_pre = gait.start_attitude(M["att_quat"], S["quat"], P["attitude_filter"])
-        kin_pre = leg_kin(S["q"])
+        kin_pre = (s["leg_kinematics.p_foot_B"], leg_kinematics.matrix(s, "J_foot_B"))
         p_pre = ca.reshape(kin_pre[0], 3, N_LEGS).T
         stance_prev = ca.if_else(M["pair"] < 0, ca.DM.ones(N_LEGS),
                                  ca.vertcat(*stance_of_pair(M["pair"])))
@@ -58,7 +54,9 @@ def stage(robot: RobotDescription) -> Stage:
         inputs=signals("contact_inputs", [("inputs", inputs.OUTPUTS, ["sensors"]),
                                           ("gait", gait.OUTPUTS, ["stance", "trotting",
                                                                   "t_switch"]),
-                                          ("joints", joints.OUTPUTS, ["dq"])]),
+                                          ("joints", joints.OUTPUTS, ["dq"]),
+                                          ("leg_kinematics", leg_kinematics.OUTPUTS,
+                                           ["p_foot_B", "J_foot_B"])]),
         reads=pick(MEMORY, "contact_reads", ["pair", "p", "v", "terrain_n", "contact",
                                              "att_quat"]),
         memory=pick(MEMORY, "contact_memory", ["contact"]),
@@ -66,3 +64,6 @@ def stage(robot: RobotDescription) -> Stage:
                                                     "contact_speed", "contact_reach",
                                                     "contact_aware", "contact_clearance",
                                                     "contact_timeout"]))
+
+
+STAGE = _stage()

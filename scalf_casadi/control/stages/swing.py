@@ -8,7 +8,16 @@ import casadi as ca
 from scalf_casadi.control.contact import late_swing_time
 from scalf_casadi.control.gait import stance_of_pair
 from scalf_casadi.control.layouts import CTRL_PARAMS, MEMORY
-from scalf_casadi.control.stages import com, contact, gait, inputs, legs, terrain, trunk
+from scalf_casadi.control.stages import (
+    com,
+    contact,
+    gait,
+    inputs,
+    leg_kinematics,
+    legs,
+    terrain,
+    trunk,
+)
 from scalf_casadi.control.stages.trunk import SAFETY, SAFETY_OUTPUTS
 from scalf_casadi.control.swing import (
     landing_point,
@@ -17,11 +26,9 @@ from scalf_casadi.control.swing import (
     virtual_model_force,
 )
 from scalf_casadi.conventions import N_JOINTS, N_LEGS
-from scalf_casadi.kinematics.leg import leg_kinematics_function
 from scalf_casadi.kinematics.robot import RobotDescription
 from scalf_casadi.layout import Field, Layout
 from scalf_casadi.model.trunk import gravity_vector
-from scalf_casadi.signals import SENSORS
 from scalf_casadi.stage import Stage, pick, signals
 
 OUTPUTS = Layout("swing_output", [
@@ -33,11 +40,9 @@ OUTPUTS = Layout("swing_output", [
 
 def stage(robot: RobotDescription, height: float) -> Stage:
     """``height`` (m) places the neutral footholds (feet under the thigh joints) of eq. 10."""
-    leg_kin = leg_kinematics_function(robot)
     neutral_B = robot.home_foot_positions_B(height)
 
     def body(M, s, P):
-        S = SENSORS.unpack(s["inputs.sensors"])
         dt, period = P["dt"], P["period"]
         cmd_v = s["inputs.command"][0:3]
         v_d_H = ca.vertcat(cmd_v[0], cmd_v[1], 0)
@@ -47,7 +52,7 @@ def stage(robot: RobotDescription, height: float) -> Stage:
         p_BF, v_BF = s["trunk.p_BF"], s["trunk.v_BF"]
         stance, contact_, late = s["gait.stance"], s["contact.contact"], s["contact.late"]
         tau_leg = s["legs.tau_leg"]
-        J_stack = leg_kin(S["q"])[1]
+        J_stack = leg_kinematics.matrix(s, "J_foot_B")
         J_B = [J_stack[3 * i:3 * i + 3, :] for i in range(N_LEGS)]
         use_wrench = P["com_method"] > 0.5
         c_xy_H = (R_HB @ s["com.r_com"])[0:2]
@@ -103,13 +108,14 @@ def stage(robot: RobotDescription, height: float) -> Stage:
         "swing", "swing legs: landing point, swing reference, virtual-model torques; the "
         "stance-force map", "eq. 10-11", body, outputs=OUTPUTS,
         inputs=signals("swing_inputs", [
-            ("inputs", inputs.OUTPUTS, ["sensors", "command"]),
+            ("inputs", inputs.OUTPUTS, ["command"]),
             ("gait", gait.OUTPUTS, ["stance", "trotting", "t_switch", "t_swing"]),
             ("contact", contact.OUTPUTS, ["contact", "late"]),
             ("trunk", trunk.OUTPUTS, ["R_WB", "w_B", "p_BF", "v_BF", "height"]),
             (SAFETY.name, SAFETY_OUTPUTS, ["safe_stop"]),
             ("terrain", terrain.OUTPUTS, ["angles", "R_TH", "R_HB", "v_H", "w_T"]),
-            ("legs", legs.OUTPUTS, ["tau_leg"]), ("com", com.STAGE.outputs, ["r_com"])]),
+            ("legs", legs.OUTPUTS, ["tau_leg"]), ("com", com.STAGE.outputs, ["r_com"]),
+            ("leg_kinematics", leg_kinematics.OUTPUTS, ["J_foot_B"])]),
         reads=pick(MEMORY, "swing_reads", ["v_int", "pair", "foot_ref"]),
         memory=pick(MEMORY, "swing_memory", ["v_int", "foot_ref"]),
         params=pick(CTRL_PARAMS, "swing_params", [

@@ -7,7 +7,7 @@ from __future__ import annotations
 import casadi as ca
 
 from scalf_casadi.control.layouts import CTRL_PARAMS, MEMORY
-from scalf_casadi.control.stages import attitude, contact, gait, inputs, joints
+from scalf_casadi.control.stages import attitude, contact, gait, inputs, joints, leg_kinematics
 from scalf_casadi.conventions import N_LEGS
 from scalf_casadi.estimation.attitude import (
     AttitudePrediction,
@@ -15,8 +15,6 @@ from scalf_casadi.estimation.attitude import (
     trunk_acceleration,
 )
 from scalf_casadi.estimation.state_estimator import estimate_trunk
-from scalf_casadi.kinematics.leg import leg_kinematics_function
-from scalf_casadi.kinematics.robot import RobotDescription
 from scalf_casadi.layout import Field, Layout
 from scalf_casadi.rotations import rot_z
 from scalf_casadi.signals import SENSORS
@@ -37,11 +35,14 @@ OUTPUTS = Layout("trunk_output", [
 ])
 
 
-def stage(robot: RobotDescription) -> Stage:
-    leg_kin = leg_kinematics_function(robot)
-
+def _stage() -> Stage:
     def body(M, s, P):
         S = SENSORS.unpack(s["inputs.sensors"])
+        kin = (s["leg_kinematics.p_foot_B"], leg_kinematics.matrix(s, "J_foot_B"),
+               leg_kinematics.matrix(s, "Jw_calf_B"))
+
+        def leg_kin(q):
+            return kin
         est = estimate_trunk(s["attitude.quat_used"], s["attitude.w_B_used"], S["acc"], S["q"],
                              s["joints.dq"], s["contact.trust"], M["p"], M["v"], leg_kin,
                              P["dt"], P["velocity_gain"], P["height_gain"], P["foot_radius"],
@@ -59,13 +60,15 @@ def stage(robot: RobotDescription) -> Stage:
         inputs=signals("trunk_inputs", [
             ("inputs", inputs.OUTPUTS, ["sensors"]),
             ("attitude", attitude.OUTPUTS, ["quat_used", "w_B_used"]),
-            ("joints", joints.OUTPUTS, ["dq"]), ("contact", contact.OUTPUTS, ["trust"])]),
+            ("joints", joints.OUTPUTS, ["dq"]), ("contact", contact.OUTPUTS, ["trust"]),
+            ("leg_kinematics", leg_kinematics.OUTPUTS, leg_kinematics.OUTPUTS.names)]),
         reads=pick(MEMORY, "trunk_reads", ["p", "v", "terrain_n"]),
         memory=pick(MEMORY, "trunk_memory", ["p", "v"]),
         params=pick(CTRL_PARAMS, "trunk_params", ["dt", "velocity_gain", "height_gain",
                                                   "foot_radius"]))
 
 
+STAGE = _stage()
 def _correct(M, s, P):
     S = SENSORS.unpack(s["inputs.sensors"])
     dt = P["dt"]
