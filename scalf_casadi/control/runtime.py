@@ -209,7 +209,7 @@ class Controller:
             u0, _, status = self._mpc(mpc_in, self.mpc_params)
             self.last_solve_s = time.perf_counter() - t0
             self.last_status = int(status[0])
-            if self._fail_next_solve:  # fault injection (tests, issue 5): as if the QP failed
+            if self._fail_next_solve:  # fault injection (tests): as if the QP failed
                 self.last_status, self._fail_next_solve = FORCED_FAILURE, False
             solved = 1.0 if self.last_status == 0 else -1.0
         self.last_estimate = est.copy()
@@ -231,7 +231,7 @@ class Controller:
             self._mpc.call()
             self.last_solve_s = time.perf_counter() - t0
             self.last_status = int(status[0])
-            if self._fail_next_solve:  # fault injection (tests, issue 5): as if the QP failed
+            if self._fail_next_solve:  # fault injection (tests): as if the QP failed
                 self.last_status, self._fail_next_solve = FORCED_FAILURE, False
             solved[0] = 1.0 if self.last_status == 0 else -1.0
             u0[:] = u_out
