@@ -905,7 +905,8 @@ def robot_and_payload(m, m_base, n_events):
 
 WRENCH_STAGE = Stage(
     "wrench", "the wrench estimator: mass and CoM from the trunk's Newton-Euler balance, with "
-    "load / unload / impact events (beyond the paper)", "eq. 20 (forces)", _wrench_body,
+    "load / unload / impact events (beyond the paper; in place of eq. 17-24)", "",
+    _wrench_body,
     outputs=Layout("wrench_stage_output", [
         *MASS_COM.fields,
         Field("output", WRENCH_OUTPUT.size, "", "the estimator's outputs (layout "

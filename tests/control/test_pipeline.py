@@ -1,4 +1,4 @@
-"""``controller_sense`` as a pipeline of named stages: the wiring, the generated C, the doc table."""
+"""``controller_sense`` as a pipeline of named stages: wiring, generated C, the doc table."""
 
 from pathlib import Path
 
@@ -33,7 +33,7 @@ def test_every_memory_field_has_one_owner(stages):
 
 
 def test_stage_blocks_are_fields_of_the_flat_layouts(stages):
-    flat = {**{f.name: f for f in MEMORY.fields}}
+    flat = {f.name: f for f in MEMORY.fields}
     params = {f.name: f for f in CTRL_PARAMS.fields}
     for st in stages:
         for f in (*st.reads.fields, *st.memory.fields):
