@@ -119,6 +119,8 @@ PAPER_INPUTS = Layout("paper_inputs", [
 
 
 def _paper_body(M, s, P):
+    """One tick: CoM estimation (eq. 17, 19-22) and mass / payload identification (eq. 23-24)
+    from the ground forces of eq. 20; the new memory and the outputs by name."""
     S = SENSORS.unpack(s["inputs.sensors"])
     cmd_v = s["inputs.command"][0:3]
     R_WB = ca.reshape(s["trunk.R_WB"], 3, 3)
