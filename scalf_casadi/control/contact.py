@@ -1,4 +1,4 @@
-"""Contact-aware stance (beyond the paper: push recovery and the realistic start edge).
+"""Contact-aware stance (beyond the paper; for push recovery and the realistic start edge).
 
 The trot schedule (control/gait.py) is a pure clock: at the scheduled touchdown the new pair
 gets the MPC's forces (eq. 5-9) and the leg odometry's weight whether or not its feet touched.
@@ -51,7 +51,7 @@ def foot_clearance(p_BF, R_WB, height, foot_radius, normal=None) -> ca.SX:
 
 
 def foot_resting(p_BF, J_stack, dq, R_WB, gyro, v_W, clearance, speed_max, reach) -> ca.SX:
-    """Feet (4,) at rest in W near the estimated ground (terrain): speed below ``speed_max``
+    """Feet (4,) at rest in W near the estimated ground (uneven terrain): speed below ``speed_max``
     (m/s) and clearance below ``reach`` (m).
 
     On uneven ground (a ramp's kink) a foot can stand on ground higher than the plane the
