@@ -173,8 +173,9 @@ def build_library(name: str, functions: list[ca.Function],
                 (folder / fname).write_text(text)
             extra_c = [str(folder / f) for f in sorted(sources or {}) if f.endswith(".c")]
             tmp_lib = f"{lib}.{os.getpid()}.tmp"
+            link = solver_link_flags(c_file.read_text())
             cmd = [opts.cc, *opts.flags(), f"-I{folder}", str(folder / c_file.name), *extra_c,
-                   "-o", tmp_lib, *solver_link_flags(c_file.read_text())]
+                   "-o", tmp_lib, *link]
             proc = subprocess.run(cmd, capture_output=True, text=True)
             if proc.returncode != 0:
                 raise RuntimeError(f"compiling {name} failed:\n{' '.join(cmd)}\n"
