@@ -16,11 +16,12 @@ cosim``.
     budgets below. Writes no files.
 ``scalf bench --solvers [--duration S] [--set KEY=VALUE]...``
     Record the MPC inputs of a trot-forward run and of a pendulum impact (S seconds of QPs each
-    with ``--duration``) and time, on the same QPs, the generated C MPC step (the exact fast
-    path) against the generated C with CasADi's DAQP conic, DAQP and qpOASES through CasADi,
-    proxsuite and OSQP (``codegen/bench.py``): median, p99, speed-ups over qpOASES in the same
-    run, max errors against qpOASES and DAQP, the share of QPs that took the fast path's DAQP
-    fallback, per QP set. Writes no files.
+    with ``--duration``) and time, on the same QPs, the generated C MPC step (our QP solver: the
+    fast path, then the dual active set) against the reference solvers: the generated C with
+    CasADi's DAQP conic, DAQP and qpOASES through CasADi, proxsuite and OSQP
+    (``codegen/bench.py``): median, p99, speed-ups over qpOASES in the same run, max errors
+    against qpOASES and DAQP, the share of QPs that left the fast path for the constrained
+    solver, per QP set. Writes no files.
 ``scalf bench --fmu ...``, ``scalf fmu controller|plant ...``, ``scalf cosim ...``
     The FMUs and the FMPy co-simulation (``cli_fmu.py``): the controller-FMU doStep time and the
     co-simulation real-time factor; FMI 2.0 / 3.0 FMUs into ``build/fmu-<hash>/``.
@@ -28,7 +29,9 @@ cosim``.
     Export the controller of NAME (``trot-forward``) as a self-contained C folder with a tick API
     (``codegen/export.py``; default ``build/codegen-<hash>/``, reused while the hash holds) and
     ticks recorded from the Python controller in a closed-loop pendulum impact, then build it
-    with ``make`` and run ``make check`` (``scalf_step`` over the recorded ticks).
+    with ``make`` and run ``make check`` (``scalf_step`` over the recorded ticks). The folder,
+    its builds (cross, CMake, sanitizers), the runtime ``scalf_rt`` and the rehearsal
+    ``scalf run NAME --controller c-process``: ``docs/deployment.md``.
 ``scalf plot LOG.npz|RUN_DIR [--out DIR]``
     Re-plot a saved log (into the log's folder by default), also the log of an unfinished run
     (its ``log.npz.parts/``).
@@ -638,7 +641,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--solvers", action="store_true",
-                   help="time the generated C MPC step (fast path) against DAQP, qpOASES, "
+                   help="time the generated C MPC step (our QP solver) against DAQP, qpOASES, "
                    "proxsuite and OSQP on the QPs recorded from a trot and a pendulum run")
     s.add_argument("--tick", action="store_true", help="time the exported C tick (scalf_step, "
                    "built at -O2) beside a bare MuJoCo step measured in the same run")

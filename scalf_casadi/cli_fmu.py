@@ -2,7 +2,7 @@
 
 ``scalf fmu controller|plant [--fmi 2|3] [--out DIR] [--scenario NAME] [--set KEY=VALUE]...``
     Build (or reuse, keyed by a hash) the controller FMU (the whole tick as CasADi-generated C,
-    DAQP linked statically) or the plant FMU (MuJoCo, the MJCF scene as a resource) into
+    ``scalf_step`` of the C tick API, no library) or the plant FMU (MuJoCo, the MJCF scene as a resource) into
     ``build/fmu-<hash>/`` and copy the ``.fmu`` to ``DIR`` if given. Parameter start values come
     from the scenario (default: the default config). Prints the path and FMPy's validation.
 ``scalf cosim [--scenario NAME] [--duration S] [--fmi 2|3] [--set KEY=VALUE]... [--out DIR]``
