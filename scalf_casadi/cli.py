@@ -392,7 +392,7 @@ def _cmd_bench_solvers(args: argparse.Namespace) -> int:
               f"over the whole force sequence, N, reference {REFERENCE}; x qpOASES = speed-up "
               "over qpOASES in this run")
         print(_table(TABLE_HEADER, table_rows(results)))
-        print(f"fast path: {int(stats.path.sum())} of {len(qps)} QPs took the DAQP fallback "
+        print(f"fast path: {int(stats.path.sum())} of {len(qps)} QPs took the constrained path "
               f"({100 * stats.fallback_share:.1f} %), at most {int(stats.n_active.max())} active "
               f"constraints; KKT-certified (outside the timing): {int((stats.kkt == 0).sum())} "
               f"of {len(qps)}")

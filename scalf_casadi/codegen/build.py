@@ -7,7 +7,8 @@ of a writable source checkout, else the user cache folder).
 The hash covers everything that shapes the binary: the generated C text, the compiler, its flags
 and the CasADi version. A folder holds the C source and header, the library and a
 ``manifest.json``; it is rebuilt only when the hash changes (acados' ``is_code_reuse_possible``).
-The QP solver (DAQP) is linked statically from the archive that ships in the casadi wheel.
+The MPC's QP solver is part of the generated C (the fast path and its dual active set); only
+C holding CasADi's DAQP conic links the DAQP archive that ships in the casadi wheel.
 
 Calls from Python go through ctypes with preallocated buffers (a few microseconds per call),
 not through ``casadi.external`` (about 100 us per call, see ``shared/TOOLCHAIN.md``).

@@ -16,9 +16,9 @@ library):
   virtual machine in closed loop (a pendulum impact: constrained QP solves; one NaN sensor
   frame); ``make check`` runs ``scalf_step`` over them and compares the torques;
 * ``Makefile``, ``CMakeLists.txt``, ``README.md``, ``manifest.json``;
-* ``daqp/`` only while the generated C includes DAQP's headers (the MPC's QP falls back to
-  DAQP, :data:`~scalf_casadi.control.mpc.FAST_QP_INCLUDES`): its headers, the casadi wheel's
-  static archive (x86_64 only) and its licence.
+* ``daqp/`` only when the generated C includes DAQP's headers (an export of CasADi's DAQP
+  conic, ``MpcProblem(solver="daqp")``; the default fast path needs no library): its headers,
+  the casadi wheel's static archive (x86_64 only) and its licence.
 
 The folder is keyed by a hash of everything that shapes it (the generated C, the templates,
 the casadi version, the DAQP archive if copied, the configuration the check is recorded from):

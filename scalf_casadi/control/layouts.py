@@ -26,8 +26,9 @@ FAULT_KINDS = ("sensor_not_finite", "qp_failed", "torque_limit", "attitude_limit
 
 sensor_not_finite: a NaN or Inf in the sensor frame (or command): each bad scalar is replaced
     by its last finite value (hold), the frame is counted.
-qp_failed: the MPC's QP failed or hit its iteration limit: the stance feet get the static
-    distribution of the weight (``fallback``) instead.
+qp_failed: the MPC's QP failed (not finite, infeasible, not solved): the stance feet get the
+    static distribution of the weight (``fallback``) instead. A solve that reaches the solve
+    budget is not a failure: its projected forces are applied and the tick's status flags it.
 torque_limit: a joint torque was clipped at its limit.
 attitude_limit: roll or pitch passed ``safe_tilt``: the controller latches a damped safe stop.
 """

@@ -44,5 +44,5 @@ def test_bench_solvers_prints_the_table(capsys):
     assert "reference qpoases" in out and "x qpOASES median" in out
     for name in SOLVERS:
         assert out.count(f"\n{name}  ") == 2, name  # one table row per QP set
-    assert out.count("took the DAQP fallback") == 2
+    assert out.count("took the constrained path") == 2
     assert f"{FAST} median" in out and "x faster" in out and "required 2x" in out
