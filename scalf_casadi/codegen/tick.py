@@ -3,8 +3,8 @@ torques, for every build of the controller.
 
 The tick's rules (call ``mpc_step`` when ``due > 0.5``; ``solved`` = +1 if its status is 0
 or 4 (the solve budget's projected fallback), else -1; otherwise ``solved`` = 0 and
-``u0`` = 0; then ``controller_actuate``) live once, in the package template ``templates/scalf_controller.c.in``. Three builds compile it with the
-generated functions:
+``u0`` = 0; then ``controller_actuate``) live once, in the package template
+``templates/scalf_controller.c.in``. Three builds compile it with the generated functions:
 
 * the exported folder (``codegen/export.py``), with ``scalf_defaults.c`` (the configuration's
   parameter vectors and power-on memory as ``const`` initialisers, :func:`defaults_source`);
