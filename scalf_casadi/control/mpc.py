@@ -1,8 +1,9 @@
 """Condensed convex MPC of the trot's standing phase (paper Sec. III-A, eq. 5-9).
 
 Describe, then build: :class:`MpcProblem` is a frozen description (horizon l, step dt, QP
-solver) whose :meth:`MpcProblem.qp_function` returns the CasADi SX Function ``mpc_qp`` that maps
-``(mpc_input, mpc_params)`` (layouts ``MPC_INPUT``, ``MPC_PARAMS``) to the condensed QP;
+solver) whose :meth:`MpcProblem.qp_function` returns the CasADi Function ``mpc_qp`` that maps
+``(mpc_input, mpc_params)`` (layouts ``MPC_INPUT``, ``MPC_PARAMS``) to the condensed QP (a thin MX
+wrapper around SX blocks, :meth:`MpcProblem.qp_blocks`, so the generated C holds each block once);
 :meth:`MpcSolver.build` turns it into one MX Function ``mpc_step`` (``mpc_qp`` + the QP solver +
 a KKT check) that can be embedded in a bigger controller function or code-generated to C.
 
@@ -167,8 +168,8 @@ class MpcProblem:
 
     # ----------------------------------------------------------------------------------------
 
-    def _prediction(self, mi, mp) -> dict:
-        """Reference trajectory, moment arms and discrete matrices (SX expressions)."""
+    def _reference(self, mi, mp) -> dict:
+        """Reference trajectory and the arguments of ``trunk_discrete`` per step."""
         l, dt = self.horizon, float(self.dt)
         inp, par = MPC_INPUT.unpack(mi), MPC_PARAMS.unpack(mp)
         x0 = inp["x0"]
@@ -192,8 +193,7 @@ class MpcProblem:
                  for k in range(l + 1)]
 
         v_W = ca.repmat(v_ref[0], 2, 1)
-        disc = trunk_discrete(dt)
-        arms, Ad, Bd = [], [], []
+        arms = []
         for k in range(l):
             tau = k * dt
             n = ca.floor((tau - t_switch) / t_stance)
@@ -201,12 +201,9 @@ class MpcProblem:
             foot_cur = r_cur + v_W * (t_stance * (n + 1))       # j = n + 1 even
             foot = ca.if_else(tau < t_switch, r_cur,
                               ca.if_else(ca.fmod(n, 2) < 0.5, foot_next, foot_cur))
-            arm = foot - ca.repmat(p_ref[k] - p0, 2, 1)
-            a, b = disc(arm[0:3], arm[3:6], inp["r_com"], mass, par["inertia"], yaw[k])
-            arms.append(arm)
-            Ad.append(a)
-            Bd.append(b)
-        return dict(x0=x0, x_ref=x_ref, arms=arms, Ad=Ad, Bd=Bd, par=par)
+            arms.append(foot - ca.repmat(p_ref[k] - p0, 2, 1))
+        return dict(x0=x0, x_ref=x_ref, arms=arms, yaw=yaw, mass=mass, r_com=inp["r_com"],
+                    inertia=par["inertia"])
 
     def reference_function(self) -> ca.Function:
         """SX Function ``mpc_reference`` (for logs and tests).
@@ -219,13 +216,120 @@ class MpcProblem:
                 reference trunk centre).
         """
         mi, mp = ca.SX.sym("mpc_input", MPC_INPUT.size), ca.SX.sym("mpc_params", MPC_PARAMS.size)
-        pr = self._prediction(mi, mp)
-        return ca.Function("mpc_reference", [mi, mp], [ca.horzcat(*pr["x_ref"]),
-                                                       ca.horzcat(*pr["arms"])],
+        ref = self._reference(mi, mp)
+        return ca.Function("mpc_reference", [mi, mp], [ca.horzcat(*ref["x_ref"]),
+                                                       ca.horzcat(*ref["arms"])],
                            ["mpc_input", "mpc_params"], ["x_ref", "arms"])
 
+    def qp_blocks(self) -> dict[str, ca.Function]:
+        """The SX building blocks of ``mpc_qp``, by name (each one C function, called per step
+        or per block from the MX wrapper of :meth:`qp_function`).
+
+        * ``mpc_prediction(mpc_input, mpc_params) -> (x0, x_ref_1..l, r_f_0..l-1, r_h_0..l-1,
+          yaw_0..l-1, mass)``: the reference and the moment arms (module docstring).
+        * ``trunk_discrete(r_f, r_h, r_com_B, mass, inertia_B, yaw) -> (Ad, Bd)``: eq. 2-4.
+        * ``mpc_free_response(Ad, x, x_ref) -> (x_next, err)``: one step of X = A^p X(0).
+        * ``mpc_gamma(Ad, G) -> Ad G``: one block of B^p (eq. 8) from the one above it.
+        * ``mpc_cost_terminal(err, mpc_params) -> (P, lam)`` and ``mpc_cost_to_go(Ad, P_next,
+          lam_next, err, mpc_params) -> (P, lam)``: the backward recursions of the cost.
+        * ``mpc_hessian_column(P_next, Bd, lam_next, mpc_input, mpc_params) -> (PB, H_jj, g_j)``
+          and ``mpc_hessian_block(G, PB) -> (H_ij, H_ji)``: the blocks of H and g.
+        * ``mpc_constraints(mpc_params) -> (A, lba, uba, lbx, ubx)``: eq. 9's constraints.
+
+        ``G`` and ``P_next`` take the union of the patterns they meet along the horizon, found
+        from the model's structure (the wrapper pads the smaller ones with structural zeros).
+        """
+        l, nx, nu = self.horizon, TRUNK_STATE.size, TRUNK_INPUT.size
+        disc = trunk_discrete(float(self.dt))
+        ad_sp, bd_sp = disc.sparsity_out("Ad"), disc.sparsity_out("Bd")
+        mi, mp = ca.SX.sym("mpc_input", MPC_INPUT.size), ca.SX.sym("mpc_params", MPC_PARAMS.size)
+        par = MPC_PARAMS.unpack(mp)
+        ref = self._reference(mi, mp)
+        steps = range(l)
+        names = (["x0"] + [f"x_ref_{k + 1}" for k in steps] + [f"r_f_{k}" for k in steps]
+                 + [f"r_h_{k}" for k in steps] + [f"yaw_{k}" for k in steps] + ["mass"])
+        prediction = ca.Function(
+            "mpc_prediction", [mi, mp],
+            [ref["x0"], *ref["x_ref"][1:], *[a[0:3] for a in ref["arms"]],
+             *[a[3:6] for a in ref["arms"]], *ref["yaw"][:l], ref["mass"]],
+            ["mpc_input", "mpc_params"], names)
+
+        # Q = diag(q_theta, q_p, q_omega, q_v, 0): the G weights are structural zeros.
+        q = ca.vertcat(par["q_theta"], par["q_p"], par["q_omega"], par["q_v"], ca.SX(3, 1))
+        Q = ca.diag(q)
+        Ad = ca.SX.sym("Ad", ad_sp)
+        g_sp = _closure(bd_sp, lambda sp: ca.mtimes(Ad, ca.SX.sym("G", sp)).sparsity())
+        p_sp = _closure(Q.sparsity(), lambda sp: (Q + ca.mtimes(
+            [Ad.T, ca.SX.sym("P", sp), Ad])).sparsity())
+
+        x, x_ref = ca.SX.sym("x", nx), ca.SX.sym("x_ref", nx)
+        x_next = ca.mtimes(Ad, x)
+        free = ca.Function("mpc_free_response", [Ad, x, x_ref], [x_next, x_next - x_ref],
+                           ["Ad", "x", "x_ref"], ["x_next", "err"])
+        G = ca.SX.sym("G", g_sp)
+        gamma = ca.Function("mpc_gamma", [Ad, G], [ca.mtimes(Ad, G)], ["Ad", "G"], ["AG"])
+
+        err, P_next, lam_next = ca.SX.sym("err", nx), ca.SX.sym("P_next", p_sp), ca.SX.sym(
+            "lam_next", nx)
+        terminal = ca.Function("mpc_cost_terminal", [err, mp], [Q, ca.mtimes(Q, err)],
+                               ["err", "mpc_params"], ["P", "lam"])
+        cost_to_go = ca.Function(
+            "mpc_cost_to_go", [Ad, P_next, lam_next, err, mp],
+            [Q + ca.mtimes([Ad.T, P_next, Ad]), ca.mtimes(Q, err) + ca.mtimes(Ad.T, lam_next)],
+            ["Ad", "P_next", "lam_next", "err", "mpc_params"], ["P", "lam"])
+
+        # H_ij = sum_{k>j} Gam[k][i]^T Q Gam[k][j] = Gam[j+1][i]^T P_{j+1} B(j) for i <= j.
+        # The force term is r |U - U_nom|^2 with U_nom the static support (m g / 2 on each foot)
+        # rather than eq. 9's r |U|^2: the absolute penalty makes the trunk sag unless r is tiny,
+        # and a tiny r lets the QP chatter between friction-cone corners from one solve to the next.
+        Bd = ca.SX.sym("Bd", bd_sp)
+        r_force = par["r_force"]
+        mass = par["m_r"] + MPC_INPUT.get(mi, "m_pyl")
+        half_weight = 0.5 * mass * GRAVITY
+        u_nom = ca.vertcat(0, 0, half_weight, 0, 0, half_weight)
+        pb = ca.mtimes(P_next, Bd)
+        hjj = 2.0 * ca.mtimes(Bd.T, pb)
+        hjj = 0.5 * (hjj + hjj.T) + 2.0 * r_force * ca.DM.eye(nu)
+        g_j = 2.0 * ca.mtimes(Bd.T, lam_next) - 2.0 * r_force * u_nom
+        column = ca.Function("mpc_hessian_column", [P_next, Bd, lam_next, mi, mp],
+                             [pb, hjj, g_j],
+                             ["P_next", "Bd", "lam_next", "mpc_input", "mpc_params"],
+                             ["PB", "H_jj", "g_j"])
+        PB = ca.SX.sym("PB", pb.sparsity())
+        hij = 2.0 * ca.mtimes(G.T, PB)
+        block = ca.Function("mpc_hessian_block", [G, PB], [hij, hij.T], ["G", "PB"],
+                            ["H_ij", "H_ji"])
+
+        # Friction pyramid and force bounds.
+        mu, fz_max = par["mu"], par["fz_max"]
+        A = ca.SX(self.n_con, self.n_u)
+        row = 0
+        for k in range(l):
+            for foot in range(2):
+                c = nu * k + 3 * foot
+                for axis in (0, 1):
+                    for sign in (1.0, -1.0):
+                        A[row, c + axis] = sign
+                        A[row, c + 2] = -mu
+                        row += 1
+        lba = ca.SX(ca.DM.ones(self.n_con) * -ca.inf)
+        uba = ca.SX(ca.DM.zeros(self.n_con))
+        lbx_step = ca.vertcat(-ca.inf, -ca.inf, 0.0, -ca.inf, -ca.inf, 0.0)
+        ubx_step = ca.vertcat(ca.inf, ca.inf, fz_max, ca.inf, ca.inf, fz_max)
+        lbx = ca.SX(ca.repmat(lbx_step, l, 1))
+        ubx = ca.repmat(ubx_step, l, 1)
+        constraints = ca.Function("mpc_constraints", [mp], [A, lba, uba, lbx, ubx],
+                                  ["mpc_params"], ["A", "lba", "uba", "lbx", "ubx"])
+        return {f.name(): f for f in (prediction, disc, free, gamma, terminal, cost_to_go,
+                                      column, block, constraints)}
+
     def qp_function(self) -> ca.Function:
-        """The condensed QP of eq. 5-9 as the SX Function ``mpc_qp``.
+        """The condensed QP of eq. 5-9 as the Function ``mpc_qp``.
+
+        An MX Function that only calls the SX blocks of :meth:`qp_blocks` and concatenates
+        their results: CasADi generates each block's C once (about 30 times less C than one
+        expanded graph), and every arithmetic operation is the expanded graph's
+        (``mpc_qp.expand()`` is that graph, the reference of the tests).
 
         Inputs:
             mpc_input: [MPC_INPUT.size] layout ``MPC_INPUT``.
@@ -240,82 +344,60 @@ class MpcProblem:
             lbx, ubx: [6l] N (F_z in [0, fz_max], F_x and F_y free).
         """
         l = self.horizon
-        nx, nu = TRUNK_STATE.size, TRUNK_INPUT.size
-        mi, mp = ca.SX.sym("mpc_input", MPC_INPUT.size), ca.SX.sym("mpc_params", MPC_PARAMS.size)
-        pr = self._prediction(mi, mp)
-        par, Ad, Bd, x_ref = pr["par"], pr["Ad"], pr["Bd"], pr["x_ref"]
-
-        # Q = diag(q_theta, q_p, q_omega, q_v, 0): the G weights are structural zeros.
-        q = ca.vertcat(par["q_theta"], par["q_p"], par["q_omega"], par["q_v"], ca.SX(3, 1))
-        Q = ca.diag(q)
+        fn = self.qp_blocks()
+        mi, mp = ca.MX.sym("mpc_input", MPC_INPUT.size), ca.MX.sym("mpc_params", MPC_PARAMS.size)
+        pred = fn["mpc_prediction"](mpc_input=mi, mpc_params=mp)
+        Ad, Bd = [], []
+        for k in range(l):
+            a, b = fn["trunk_discrete"](pred[f"r_f_{k}"], pred[f"r_h_{k}"],
+                                        MPC_INPUT.get(mi, "r_com"), pred["mass"],
+                                        MPC_PARAMS.get(mp, "inertia"), pred[f"yaw_{k}"])
+            Ad.append(a)
+            Bd.append(b)
 
         # Free response and its tracking error e(k) = A(k-1)..A(0) X(0) - X_ref(k), k = 1..l.
-        xf, err = pr["x0"], [None]
+        xf, err = pred["x0"], [None]
         for k in range(l):
-            xf = ca.mtimes(Ad[k], xf)
-            err.append(xf - x_ref[k + 1])
+            xf, e = fn["mpc_free_response"](Ad[k], xf, pred[f"x_ref_{k + 1}"])
+            err.append(e)
 
         # Gam[k][j] = A(k-1)..A(j+1) B(j): block (k, j) of B^p (eq. 8), k = 1..l, j < k.
         gam = [[None] * l for _ in range(l + 1)]
         for j in range(l):
             gam[j + 1][j] = Bd[j]
             for k in range(j + 1, l):
-                gam[k + 1][j] = ca.mtimes(Ad[k], gam[k][j])
+                gam[k + 1][j] = fn["mpc_gamma"](Ad[k], gam[k][j])
 
         # Backward recursions: P_m = sum_{k>=m} Phi(k,m)^T Q Phi(k,m), lam_m likewise for e.
         P = [None] * (l + 1)
         lam = [None] * (l + 1)
-        P[l], lam[l] = Q, ca.mtimes(Q, err[l])
+        P[l], lam[l] = fn["mpc_cost_terminal"](err[l], mp)
         for m in range(l - 1, 0, -1):
-            P[m] = Q + ca.mtimes([Ad[m].T, P[m + 1], Ad[m]])
-            lam[m] = ca.mtimes(Q, err[m]) + ca.mtimes(Ad[m].T, lam[m + 1])
+            P[m], lam[m] = fn["mpc_cost_to_go"](Ad[m], P[m + 1], lam[m + 1], err[m], mp)
 
-        # H_ij = sum_{k>j} Gam[k][i]^T Q Gam[k][j] = Gam[j+1][i]^T P_{j+1} B(j) for i <= j.
-        # The force term is r |U - U_nom|^2 with U_nom the static support (m g / 2 on each foot)
-        # rather than eq. 9's r |U|^2: the absolute penalty makes the trunk sag unless r is tiny,
-        # and a tiny r lets the QP chatter between friction-cone corners from one solve to the next.
-        r_force = par["r_force"]
-        mass = par["m_r"] + MPC_INPUT.get(mi, "m_pyl")
-        half_weight = 0.5 * mass * GRAVITY
-        u_nom = ca.vertcat(0, 0, half_weight, 0, 0, half_weight)
         blocks = [[None] * l for _ in range(l)]
         g_blocks = []
         for j in range(l):
-            pb = ca.mtimes(P[j + 1], Bd[j])
-            for i in range(j + 1):
-                hij = 2.0 * ca.mtimes(gam[j + 1][i].T, pb)
-                if i == j:
-                    hij = 0.5 * (hij + hij.T) + 2.0 * r_force * ca.DM.eye(nu)
-                    blocks[j][j] = hij
-                else:
-                    blocks[i][j], blocks[j][i] = hij, hij.T
-            g_blocks.append(2.0 * ca.mtimes(Bd[j].T, lam[j + 1]) - 2.0 * r_force * u_nom)
+            pb, blocks[j][j], g_j = fn["mpc_hessian_column"](P[j + 1], Bd[j], lam[j + 1], mi, mp)
+            g_blocks.append(g_j)
+            for i in range(j):
+                blocks[i][j], blocks[j][i] = fn["mpc_hessian_block"](gam[j + 1][i], pb)
         H = ca.blockcat(blocks)
         g = ca.vertcat(*g_blocks)
-
-        # Friction pyramid and force bounds.
-        mu, fz_max = par["mu"], par["fz_max"]
-        A = ca.SX(self.n_con, self.n_u)
-        row = 0
-        for k in range(l):
-            for foot in range(2):
-                c = nu * k + 3 * foot
-                for axis in (0, 1):
-                    for sign in (1.0, -1.0):
-                        A[row, c + axis] = sign
-                        A[row, c + 2] = -mu
-                        row += 1
-        lba = ca.DM.ones(self.n_con) * -ca.inf
-        uba = ca.DM.zeros(self.n_con)
-        lbx_step = ca.vertcat(-ca.inf, -ca.inf, 0.0, -ca.inf, -ca.inf, 0.0)
-        ubx_step = ca.vertcat(ca.inf, ca.inf, fz_max, ca.inf, ca.inf, fz_max)
-        lbx = ca.repmat(lbx_step, l, 1)
-        ubx = ca.repmat(ubx_step, l, 1)
-        lba, uba = ca.SX(lba), ca.SX(uba)
-        lbx, ubx = ca.SX(lbx), ca.SX(ubx)
+        A, lba, uba, lbx, ubx = fn["mpc_constraints"](mp)
         return ca.Function("mpc_qp", [mi, mp], [H, g, A, lba, uba, lbx, ubx],
                            ["mpc_input", "mpc_params"],
                            ["H", "g", "A", "lba", "uba", "lbx", "ubx"])
+
+
+def _closure(sp: ca.Sparsity, step) -> ca.Sparsity:
+    """Smallest pattern containing ``sp`` and closed under ``step`` (a pattern -> pattern map
+    that grows monotonically): the union of what a recursion meets at every step."""
+    while True:
+        grown = sp.unite(step(sp))
+        if grown == sp:
+            return sp
+        sp = grown
 
 
 class MpcSolver:
@@ -326,7 +408,7 @@ class MpcSolver:
     Attributes:
         problem: the description it was built from (``solver`` is what was built: ``daqp``
             if the fast path could not be compiled).
-        qp: the SX Function ``mpc_qp`` (see :meth:`MpcProblem.qp_function`).
+        qp: the Function ``mpc_qp`` (see :meth:`MpcProblem.qp_function`).
         conic: the QP solver on the kN-scaled QP: the fast path's external
             ``(h, g, a, lba, uba, lbx, ubx) -> (x, status, path, n_active, lam)`` (see
             :func:`fast_qp_function`) or a CasADi conic.
