@@ -30,6 +30,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from scalf_casadi.codegen.split import split_sx_function
 from scalf_casadi.config import REPO_ROOT, is_source_checkout
 from scalf_casadi.control.mpc import FAST_QP_INCLUDES, FAST_QP_NAME
 
@@ -100,6 +101,9 @@ def _uses_fast_qp(functions: list[ca.Function]) -> bool:
 def generate_c(name: str, functions: list[ca.Function], out_dir: Path) -> tuple[Path, Path]:
     """Write ``name.c`` and ``name.h`` for ``functions`` into ``out_dir``.
 
+    An SX Function of more than ``codegen.split.MAX_C_FUNCTION_INSTRUCTIONS`` operations is
+    written as several C functions (``codegen.split.split_sx_function``: the same operations,
+    bit for bit; gcc compiles the parts much faster than one long function).
     The MPC's fast QP path is a CasADi external whose C body is copied into the file; its DAQP
     headers (:data:`~scalf_casadi.control.mpc.FAST_QP_INCLUDES`) are added when it is present.
     """
@@ -109,22 +113,66 @@ def generate_c(name: str, functions: list[ca.Function], out_dir: Path) -> tuple[
         for header in FAST_QP_INCLUDES:
             gen.add_include(header)
     for f in functions:
-        gen.add(f)
+        gen.add(split_sx_function(f))
     out_dir.mkdir(parents=True, exist_ok=True)
     gen.generate(str(out_dir) + os.sep)
     return out_dir / f"{name}.c", out_dir / f"{name}.h"
 
 
-def _digest(c_text: str, opts: CompileOptions) -> str:
+def generate_units(name: str, functions: list[ca.Function], out_dir: Path) -> list[Path]:
+    """One translation unit per function, for compiling in parallel: ``<name>_<function>.c``
+    (and its ``.h``) in ``out_dir`` (:func:`generate_c` of each). Returns the C files."""
+    return [generate_c(f"{name}_{f.name()}", [f], out_dir)[0] for f in functions]
+
+
+def _digest(c_files: list[Path], opts: CompileOptions) -> str:
     h = hashlib.sha256()
-    h.update(c_text.encode())
+    for c_file in c_files:
+        h.update(c_file.name.encode() + b"\0" + c_file.read_bytes() + b"\0")
     h.update(json.dumps([opts.cc, opts.flags(), solver_link_flags(), ca.__version__]).encode())
     return h.hexdigest()[:16]
+
+
+def compile_jobs() -> int:
+    """Compilers run at once by :func:`build_library`: ``$SCALF_JOBS``, else the CPUs this
+    process may use."""
+    env = os.environ.get("SCALF_JOBS")
+    if env:
+        return max(1, int(env))
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def compile_objects(cmds: list[list[str]], jobs: int) -> None:
+    """Run the compile commands, at most ``jobs`` at once (a small ``make -j``).
+
+    Raises:
+        RuntimeError: a compiler failed (its command and output are in the message; the others
+            are waited for).
+    """
+    pending, running, failed = list(cmds), [], []
+    while pending or running:
+        while pending and len(running) < jobs:
+            cmd = pending.pop(0)
+            running.append((cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE,
+                                                  stderr=subprocess.STDOUT, text=True)))
+        cmd, proc = running.pop(0)
+        out, _ = proc.communicate()
+        if proc.returncode != 0:
+            failed.append(f"{' '.join(cmd)}\n{out[-4000:]}")
+            pending.clear()
+    if failed:
+        raise RuntimeError("\n".join(failed))
 
 
 def build_library(name: str, functions: list[ca.Function],
                   opts: CompileOptions | None = None) -> Path:
     """Generate, compile (if the hash is new) and return the path of ``lib<name>.so``.
+
+    Each function is its own translation unit (:func:`generate_units`); the units compile in
+    parallel (:func:`compile_jobs` at once) and link into one library.
 
     Raises:
         CompilerNotFound: no C compiler on PATH.
@@ -134,8 +182,8 @@ def build_library(name: str, functions: list[ca.Function],
     if shutil.which(opts.cc) is None:
         raise CompilerNotFound(f"C compiler {opts.cc!r} not found")
     with tempfile.TemporaryDirectory() as tmp:
-        c_file, h_file = generate_c(name, functions, Path(tmp))
-        digest = _digest(c_file.read_text(), opts)
+        c_files = generate_units(name, functions, Path(tmp))
+        digest = _digest(c_files, opts)
         folder = BUILD_DIR / f"{name}-{digest}"
         lib = folder / f"lib{name}.so"
         manifest = folder / "manifest.json"
@@ -149,20 +197,34 @@ def build_library(name: str, functions: list[ca.Function],
         with build_lock(folder / ".lock"):
             if lib.is_file() and manifest.is_file():
                 return lib
-            shutil.copy(c_file, folder / c_file.name)
-            shutil.copy(h_file, folder / h_file.name)
-            tmp_lib = f"{lib}.{os.getpid()}.tmp"
-            cmd = [opts.cc, *opts.flags(), str(folder / f"{name}.c"), "-o", tmp_lib,
-                   *solver_link_flags()]
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise RuntimeError(f"compiling {name} failed:\n{' '.join(cmd)}\n"
-                                   f"{proc.stderr[-4000:]}")
+            for c_file in c_files:
+                shutil.copy(c_file, folder / c_file.name)
+                shutil.copy(c_file.with_suffix(".h"), folder / f"{c_file.stem}.h")
+            link = solver_link_flags()
+            include = [f for f in link if f.startswith("-I")]
+            compile_flags = [f for f in opts.flags() if f != "-shared"]
+            # Objects and library are this process's own files (pid in the name) until renamed.
+            objects = [f"{folder / c.stem}.{os.getpid()}.o" for c in c_files]
+            try:
+                compile_objects([[opts.cc, *compile_flags, *include, "-c", str(folder / c.name),
+                                  "-o", o] for c, o in zip(c_files, objects)], compile_jobs())
+                tmp_lib = f"{lib}.{os.getpid()}.tmp"
+                cmd = [opts.cc, *opts.flags(), *objects, "-o", tmp_lib, *link]
+                proc = subprocess.run(cmd, check=False, capture_output=True, text=True)
+                if proc.returncode != 0:
+                    raise RuntimeError(f"{' '.join(cmd)}\n{proc.stderr[-4000:]}")
+            except RuntimeError as e:
+                raise RuntimeError(f"compiling {name} failed:\n{e}") from None
+            finally:
+                for o in objects:
+                    with contextlib.suppress(FileNotFoundError):
+                        os.remove(o)
             os.replace(tmp_lib, lib)
             tmp_manifest = folder / f"manifest.{os.getpid()}.tmp"
             tmp_manifest.write_text(json.dumps({
                 "name": name, "hash": digest, "functions": [f.name() for f in functions],
-                "compiler": [opts.cc, *opts.flags()], "link": solver_link_flags(),
+                "sources": [c.name for c in c_files],
+                "compiler": [opts.cc, *opts.flags()], "link": link,
                 "casadi": ca.__version__}, indent=2))
             os.replace(tmp_manifest, manifest)
     return lib

@@ -202,8 +202,7 @@ class MpcProblem:
             foot = ca.if_else(tau < t_switch, r_cur,
                               ca.if_else(ca.fmod(n, 2) < 0.5, foot_next, foot_cur))
             arms.append(foot - ca.repmat(p_ref[k] - p0, 2, 1))
-        return dict(x0=x0, x_ref=x_ref, arms=arms, yaw=yaw, mass=mass, r_com=inp["r_com"],
-                    inertia=par["inertia"])
+        return {"x0": x0, "x_ref": x_ref, "arms": arms, "yaw": yaw, "mass": mass}
 
     def reference_function(self) -> ca.Function:
         """SX Function ``mpc_reference`` (for logs and tests).
