@@ -101,9 +101,9 @@ def _uses_fast_qp(functions: list[ca.Function]) -> bool:
 def generate_c(name: str, functions: list[ca.Function], out_dir: Path) -> tuple[Path, Path]:
     """Write ``name.c`` and ``name.h`` for ``functions`` into ``out_dir``.
 
-    An SX Function of more than ``codegen.split.MAX_C_FUNCTION_INSTRUCTIONS`` operations is
+    An SX Function of more than ``codegen.split.SPLIT_ABOVE_INSTRUCTIONS`` operations is
     written as several C functions (``codegen.split.split_sx_function``: the same operations,
-    bit for bit; gcc compiles the parts much faster than one long function).
+    bit for bit; gcc compiles the parts about twice as fast as one long function).
     The MPC's fast QP path is a CasADi external whose C body is copied into the file; its DAQP
     headers (:data:`~scalf_casadi.control.mpc.FAST_QP_INCLUDES`) are added when it is present.
     """
@@ -203,13 +203,16 @@ def build_library(name: str, functions: list[ca.Function],
             link = solver_link_flags()
             include = [f for f in link if f.startswith("-I")]
             compile_flags = [f for f in opts.flags() if f != "-shared"]
-            # Objects and library are this process's own files (pid in the name) until renamed.
-            objects = [f"{folder / c.stem}.{os.getpid()}.o" for c in c_files]
+            # Objects and library are this process's own files (pid in the name) until renamed;
+            # one unit compiles and links in one call.
+            sources = [str(folder / c.name) for c in c_files]
+            objects = ([f"{folder / c.stem}.{os.getpid()}.o" for c in c_files]
+                       if len(c_files) > 1 else [])
             try:
-                compile_objects([[opts.cc, *compile_flags, *include, "-c", str(folder / c.name),
-                                  "-o", o] for c, o in zip(c_files, objects)], compile_jobs())
+                compile_objects([[opts.cc, *compile_flags, *include, "-c", c, "-o", o]
+                                 for c, o in zip(sources, objects)], compile_jobs())
                 tmp_lib = f"{lib}.{os.getpid()}.tmp"
-                cmd = [opts.cc, *opts.flags(), *objects, "-o", tmp_lib, *link]
+                cmd = [opts.cc, *opts.flags(), *(objects or sources), "-o", tmp_lib, *link]
                 proc = subprocess.run(cmd, check=False, capture_output=True, text=True)
                 if proc.returncode != 0:
                     raise RuntimeError(f"{' '.join(cmd)}\n{proc.stderr[-4000:]}")

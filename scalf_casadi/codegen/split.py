@@ -21,23 +21,32 @@ from __future__ import annotations
 
 import casadi as ca
 
+SPLIT_ABOVE_INSTRUCTIONS = 4000
+"""SX Functions of more operations are split by :func:`split_sx_function` (by default); shorter
+ones compile in a few seconds and stay whole (a split costs run time: the values handed from one
+part to the next are stored and loaded, about 1 us on ``controller_sense``'s 5 us)."""
 MAX_C_FUNCTION_INSTRUCTIONS = 1000
-"""Operations per generated C function above which :func:`split_sx_function` splits an SX
-Function. At -O2, 12,000 operations in one C function compiled about 3x slower than in parts of
-1,000 (gcc 12); the values handed from one part to the next cost a load and a store each."""
+"""Largest part of a split Function, operations. gcc's register allocation and data-flow passes
+are superlinear in the length of a straight-line function: ``controller_sense`` (12,000
+operations) compiled at -O2 in 31 s whole, 27 s in parts of 3,000 and 15 s in parts of 1,000
+(gcc 12, one sitting)."""
 
 _NOT_SPLIT = (ca.OP_CALL, ca.OP_PARAMETER)
 """Operations the splitter does not re-create (a Function holding one is left whole)."""
 
 
-def split_sx_function(f: ca.Function,
-                      max_instructions: int = MAX_C_FUNCTION_INSTRUCTIONS) -> ca.Function:
-    """``f`` as an MX Function calling SX parts of at most ``max_instructions`` operations.
+def split_sx_function(f: ca.Function, max_instructions: int = MAX_C_FUNCTION_INSTRUCTIONS,
+                      above: int = SPLIT_ABOVE_INSTRUCTIONS) -> ca.Function:
+    """``f`` as an MX Function calling SX parts of at most about ``max_instructions`` operations.
 
     Args:
-        f: any CasADi Function; only an SX Function longer than ``max_instructions`` (and free of
-            calls and free parameters) is split, anything else is returned as it is.
-        max_instructions: largest number of operations of one part (>= 1).
+        f: any CasADi Function; only an SX Function of more than ``above`` and more than
+            ``max_instructions`` operations (and free of calls and free parameters) is split,
+            anything else is returned as it is.
+        max_instructions: operations of one part (>= 1): each part has between half of it and
+            it, plus the constants and input entries it re-reads (cut where the fewest values
+            cross).
+        above: operations of the shortest Function that is split.
 
     Returns:
         A Function with ``f``'s name, input and output names and sparsity, whose parts are
@@ -46,7 +55,7 @@ def split_sx_function(f: ca.Function,
     if max_instructions < 1:
         raise ValueError(f"split_sx_function: max_instructions must be >= 1, "
                          f"got {max_instructions}")
-    if not f.is_a("SXFunction") or f.n_instructions() <= max_instructions:
+    if not f.is_a("SXFunction") or f.n_instructions() <= max(max_instructions, above):
         return f
     n = f.n_instructions()
     ops = [f.instruction_id(k) for k in range(n)]
@@ -54,33 +63,43 @@ def split_sx_function(f: ca.Function,
     if any(op in _NOT_SPLIT for op in ops) or any(len(i) > 2 for i in ins):
         return f
     outs = [f.instruction_output(k) for k in range(n)]
-    n_parts = -(-n // max_instructions)
-    per_part = -(-n // n_parts)
-    part_of = [k // per_part for k in range(n)]
-    last = n_parts - 1
 
-    # Pass 1: number every value (work slots are reused), note the part that computes it, the
-    # values each operation reads, and the values a later part reads (outputs: the last part).
+    # Pass 1: number every value (work slots are reused); the instruction that computes it, the
+    # values each operation reads, and the last reader of each value (outputs: the end).
     slot: dict[int, int] = {}
-    value_part: list[int] = []
+    value_at: list[int] = []
+    last_read: list[int] = []
     reads: list[list[int]] = [[] for _ in range(n)]
     value_of: list[int] = [-1] * n
-    handed: list[dict[int, int]] = [{} for _ in range(n_parts)]  # value -> position in v_c
     for k in range(n):
-        op, part = ops[k], part_of[k]
+        op = ops[k]
         if op == ca.OP_OUTPUT:
             reads[k] = [slot[ins[k][0]]]
         elif op not in (ca.OP_INPUT, ca.OP_CONST):
             reads[k] = [slot[w] for w in ins[k]]
-        reader = last if op == ca.OP_OUTPUT else part
+        for v in reads[k]:
+            last_read[v] = n if op == ca.OP_OUTPUT else k
+        if op != ca.OP_OUTPUT:
+            value_of[k] = len(value_at)
+            value_at.append(k)
+            last_read.append(k)
+            slot[outs[k][0]] = value_of[k]
+    # Constants and input entries are re-created where they are read: never handed on.
+    fresh = [ops[value_at[v]] in (ca.OP_CONST, ca.OP_INPUT) for v in range(len(value_at))]
+    cuts = _cuts(n, max_instructions, _live_counts(n, value_at, last_read, fresh))
+    part_of = [0] * n
+    for part, (a, b) in enumerate(zip([0, *cuts], [*cuts, n])):
+        part_of[a:b] = [part] * (b - a)
+    n_parts = len(cuts) + 1
+    last = n_parts - 1
+    value_part = [part_of[k] for k in value_at]
+    handed: list[dict[int, int]] = [{} for _ in range(n_parts)]  # value -> position in v_c
+    for k in range(n):
+        reader = last if ops[k] == ca.OP_OUTPUT else part_of[k]
         for v in reads[k]:
             d = value_part[v]
-            if d < reader and v not in handed[d]:
+            if d < reader and not fresh[v] and v not in handed[d]:
                 handed[d][v] = len(handed[d])
-        if op != ca.OP_OUTPUT:
-            value_of[k] = len(value_part)
-            value_part.append(part)
-            slot[outs[k][0]] = value_of[k]
 
     # Pass 2: re-create the operations part by part.
     name = f.name()
@@ -95,8 +114,11 @@ def split_sx_function(f: ca.Function,
         earlier = [ca.SX.sym(f"v{d}", len(handed[d])) for d in range(part)]
         local: dict[int, ca.SX] = {}
 
-        def value(v: int, local=local, earlier=earlier) -> ca.SX:
+        def value(v: int, local=local, earlier=earlier, sx_in=sx_in) -> ca.SX:
             if v in local:
+                return local[v]
+            if fresh[v]:
+                local[v] = _fresh(f, value_at[v], sx_in)
                 return local[v]
             d = value_part[v]
             return earlier[d][handed[d][v]]
@@ -105,10 +127,8 @@ def split_sx_function(f: ca.Function,
             op = ops[k]
             if op == ca.OP_OUTPUT:
                 outputs.append((outs[k][0], outs[k][1], reads[k][0]))
-            elif op == ca.OP_INPUT:
-                local[value_of[k]] = sx_in[ins[k][0]].nz[ins[k][1]]
-            elif op == ca.OP_CONST:
-                local[value_of[k]] = ca.SX(f.instruction_constant(k))
+            elif op in (ca.OP_INPUT, ca.OP_CONST):
+                local[value_of[k]] = _fresh(f, k, sx_in)
             elif len(reads[k]) == 1:
                 local[value_of[k]] = ca.SX.unary(op, value(reads[k][0]))
             else:
@@ -132,3 +152,38 @@ def split_sx_function(f: ca.Function,
                          [*in_names, *[f"v{d}" for d in range(part)]], out_names)
         mx_out = fn.call([*mx_in, *mx_handed])
     return ca.Function(name, mx_in, mx_out, in_names, out_names)
+
+
+def _fresh(f: ca.Function, k: int, sx_in: list[ca.SX]) -> ca.SX:
+    """The value of instruction ``k`` of ``f``, an input entry or a constant, in a part."""
+    if f.instruction_id(k) == ca.OP_CONST:
+        return ca.SX(f.instruction_constant(k))
+    i, nz = f.instruction_input(k)
+    return sx_in[i].nz[nz]
+
+
+def _live_counts(n: int, value_at: list[int], last_read: list[int],
+                 fresh: list[bool]) -> list[int]:
+    """Values a cut before instruction b would hand on, for b = 0..n-1."""
+    diff = [0] * (n + 2)
+    for v, (a, b) in enumerate(zip(value_at, last_read)):
+        if b > a and not fresh[v]:
+            diff[a + 1] += 1
+            diff[b + 1] -= 1
+    counts, live = [], 0
+    for b in range(n):
+        live += diff[b]
+        counts.append(live)
+    return counts
+
+
+def _cuts(n: int, max_instructions: int, live: list[int]) -> list[int]:
+    """Cut positions: each part holds at most ``max_instructions`` operations and at least half
+    of that, cut where the fewest values cross (the least handed on)."""
+    cuts, start = [], 0
+    while n - start > max_instructions:
+        lo, hi = start + max(1, max_instructions // 2), start + max_instructions
+        best = min(range(lo, hi + 1), key=lambda b: (live[b], -b))
+        cuts.append(best)
+        start = best
+    return cuts

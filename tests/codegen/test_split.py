@@ -3,6 +3,7 @@ bit for bit, on CasADi's virtual machine (cheap: no compiler)."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import casadi as ca
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 
 from scalf_casadi.codegen.build import generate_c
-from scalf_casadi.codegen.split import MAX_C_FUNCTION_INSTRUCTIONS, split_sx_function
+from scalf_casadi.codegen.split import SPLIT_ABOVE_INSTRUCTIONS, split_sx_function
 from scalf_casadi.config import load_scenario
 from scalf_casadi.control.controller import Controller, ControllerProblem
 
@@ -40,16 +41,15 @@ def _toy() -> ca.Function:
 @pytest.mark.parametrize("max_instructions", [1, 3, 7, 1000])
 def test_a_split_function_equals_the_original_bit_for_bit(max_instructions):
     f = _toy()
-    g = split_sx_function(f, max_instructions)
+    g = split_sx_function(f, max_instructions, above=0)
     assert g.name() == f.name() and g.name_in() == f.name_in()
     assert g.name_out() == f.name_out()
     assert all(g.sparsity_out(i) == f.sparsity_out(i) for i in range(f.n_out()))
     if max_instructions < f.n_instructions():
         assert g.is_a("MXFunction")
-        n_parts = -(-f.n_instructions() // max_instructions)
         names = [h.name() for h in g.find_functions()]
         # (a part whose values nobody reads, e.g. only output copies, drops out of the graph)
-        assert len(names) >= 2 and set(names) <= {f"toy_part{i}" for i in range(n_parts)}
+        assert len(names) >= 2 and all(re.fullmatch(r"toy_part\d+", n) for n in names)
     else:
         assert g is f
     rng = np.random.default_rng(0)
@@ -66,10 +66,10 @@ def controller():
 def test_the_controller_functions_split_bit_for_bit(controller):
     sense = controller.functions[0]
     assert sense.name() == "controller_sense"
-    assert sense.n_instructions() > 5 * MAX_C_FUNCTION_INSTRUCTIONS  # worth splitting
+    assert sense.n_instructions() > 2 * SPLIT_ABOVE_INSTRUCTIONS  # worth splitting
     rng = np.random.default_rng(1)
     for f in controller.functions:
-        g = split_sx_function(f)
+        g = split_sx_function(f, above=0)
         base = [controller.mem, None, np.zeros(3), controller.params]
         for trial in range(5):
             args = [rng.normal(scale=0.1 * trial, size=f.sparsity_in(i).shape)
@@ -80,7 +80,7 @@ def test_the_controller_functions_split_bit_for_bit(controller):
 
 
 def test_generated_c_holds_the_parts(tmp_path: Path):
-    c_file, h_file = generate_c("toy_split", [split_sx_function(_toy(), 4)], tmp_path)
+    c_file, h_file = generate_c("toy_split", [split_sx_function(_toy(), 4, above=0)], tmp_path)
     text = c_file.read_text()
     assert "int toy(const casadi_real** arg" in text and h_file.is_file()
     assert text.count("static int casadi_f") >= 3
