@@ -207,10 +207,11 @@ def write_data(path: Path, ticks: np.ndarray, vectors: dict[str, np.ndarray]) ->
     """The harness's input file; returns the number of QPs."""
     qps = [np.concatenate([x, s.params]) for s in read_qp_sets(FIXTURE).values()
            for x in s.inputs]
-    fmt = lambda a: " ".join(f"{v:.17g}" for v in np.ravel(a))  # noqa: E731
+    def fmt(a) -> str:
+        return " ".join(f"{v:.17g}" for v in np.ravel(a))
+
     with open(path, "w") as fh:
-        for name, v in vectors.items():
-            fh.write(f"{name} 1 {v.size}\n{fmt(v)}\n")
+        fh.writelines(f"{name} 1 {v.size}\n{fmt(v)}\n" for name, v in vectors.items())
         fh.write(f"ticks {len(ticks)} {ticks.shape[1]}\n{fmt(ticks)}\n")
         fh.write(f"qps {len(qps)} {len(qps[0])}\n{fmt(np.array(qps))}\n")
     return len(qps)
@@ -266,7 +267,9 @@ def main() -> None:
                        check=True, env=dict(env, PYTHONPATH=str(trees[side])), cwd=work)
         sizes[side] = {c.name: c.stat().st_size for c in sorted(dirs[side].glob("gen_*.c"))}
         (dirs[side] / "bench.c").write_text(HARNESS)
-    print(f"cc = {cc} ({subprocess.run([cc, '--version'], capture_output=True, text=True).stdout.splitlines()[0]}), "
+    version = subprocess.run([cc, "--version"], check=True, capture_output=True,
+                             text=True).stdout.splitlines()[0]
+    print(f"cc = {cc} ({version}), "
           f"flags {args.opt} -fPIC, -j{args.jobs}, base {args.base}, nproc {os.cpu_count()}, "
           f"load {os.getloadavg()[0]:.1f}", flush=True)
 

@@ -47,7 +47,8 @@ def test_the_blocks_are_called_not_expanded():
     assert {"trunk_discrete", "mpc_gamma", "mpc_hessian_block", "mpc_cost_to_go"} <= names
     # The wrapper only calls and concatenates: a few hundred MX nodes against ~36,000
     # scalar operations of the expanded graph.
-    assert qp.n_instructions() < 500 < 30_000 < qp.expand().n_instructions()
+    assert qp.n_instructions() < 500
+    assert qp.expand().n_instructions() > 30_000
 
 
 @pytest.mark.parametrize("name", list(FIXTURE_SOURCES))
