@@ -18,7 +18,8 @@ tree), in one sitting on one machine with the same compiler, flags and ``-j``:
    here (``--scenario``, ``--duration``, controller on CasADi's virtual machine).
 
 Prints, per side: the C bytes of each file, the compile seconds (median over rounds), the
-median ``mpc_step`` and tick in microseconds (median of the rounds' medians); then the ratios
+median ``mpc_step``, the median and the mean tick (the mean holds the solves) in microseconds
+(median over the rounds); then the ratios
 (compile before/after: the speed-up; run after/before: the slow-down), and the largest
 difference between the sides of the forces U (N, every recorded QP) and of the torques (N m,
 every tick), with the number of QPs whose status differs.
@@ -297,7 +298,7 @@ def main() -> None:
             out = str(dirs[side] / "outputs.txt") if r < 2 else "-"
             line = subprocess.run([str(dirs[side] / "bench"), str(data), str(args.repeat), out],
                                   check=True, capture_output=True, text=True).stdout.split()
-            run[side].append((float(line[0]), float(line[1])))
+            run[side].append((float(line[0]), float(line[1]), float(line[5])))
             counts = line[2:]
 
     def outputs(side: str) -> tuple[np.ndarray, np.ndarray]:
@@ -307,8 +308,7 @@ def main() -> None:
         return np.array(rows[:n_q]), np.array(rows[n_q:])
 
     (qb, tb), (qa, ta) = outputs("before"), outputs("after")
-    med = {s: (statistics.median(t for t, _ in run[s]), statistics.median(t for _, t in run[s]))
-           for s in SIDES}
+    med = {s: tuple(statistics.median(r[i] for r in run[s]) for i in range(3)) for s in SIDES}
     comp = {s: statistics.median(compile_s[s]) for s in SIDES}
     print(f"QPs {counts[0]} (mpc_qps.txt), ticks {counts[1]} ({args.scenario} "
           f"{args.duration:g} s, {counts[2]} MPC solves), {args.run_rounds} timing rounds x "
@@ -316,10 +316,12 @@ def main() -> None:
     for s in SIDES:
         print(f"{s:>6}: C {' + '.join(f'{n} {b / 1e3:.0f} KB' for n, b in sizes[s].items())} = "
               f"{sum(sizes[s].values()) / 1e3:.0f} KB; compile {comp[s]:.1f} s; "
-              f"mpc_step median {med[s][0]:.1f} us; tick median {med[s][1]:.1f} us")
+              f"mpc_step median {med[s][0]:.1f} us; tick median {med[s][1]:.2f} us, "
+              f"mean {med[s][2]:.2f} us")
     print(f"compile speed-up before/after: {comp['before'] / comp['after']:.2f}x")
-    print(f"mpc_step after/before: {med['after'][0] / med['before'][0]:.3f}; "
-          f"tick after/before: {med['after'][1] / med['before'][1]:.3f}")
+    print(f"mpc_step after/before: {med['after'][0] / med['before'][0]:.3f}; tick after/before:"
+          f" median {med['after'][1] / med['before'][1]:.3f}, mean "
+          f"{med['after'][2] / med['before'][2]:.3f}")
     status_diff = int(np.sum(qb[:, -1] != qa[:, -1]))
     print(f"max |U_after - U_before| = {np.abs(qa[:, :-1] - qb[:, :-1]).max():.3g} N over "
           f"{len(qa)} QPs (status differs on {status_diff}); max |tau_after - tau_before| = "

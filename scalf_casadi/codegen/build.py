@@ -5,8 +5,9 @@ holds.
 of a writable source checkout, else the user cache folder).
 
 The hash covers everything that shapes the binary: the generated C text, the compiler, its flags
-and the CasADi version. A folder holds the C source and header, the library and a
-``manifest.json``; it is rebuilt only when the hash changes (acados' ``is_code_reuse_possible``).
+and the CasADi version. A folder holds the C sources and headers (one translation unit per
+function, compiled in parallel), the library and a ``manifest.json``; it is rebuilt only when
+the hash changes (acados' ``is_code_reuse_possible``).
 The QP solver (DAQP) is linked statically from the archive that ships in the casadi wheel.
 
 Calls from Python go through ctypes with preallocated buffers (a few microseconds per call),
@@ -76,8 +77,8 @@ class CompileOptions:
 
     Attributes:
         cc: C compiler (``$CC`` or ``gcc``).
-        opt_level: optimisation flag; -O2 is the default (the MPC's 1 MB of C takes ~10 s), or
-            ``$SCALF_OPT`` when set and not empty (an empty one passed "" to the linker).
+        opt_level: optimisation flag; -O2 is the default, or ``$SCALF_OPT`` when set and not
+            empty (an empty one passed "" to the linker).
         extra_flags: more compiler flags.
     """
 

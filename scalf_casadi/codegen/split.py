@@ -21,15 +21,16 @@ from __future__ import annotations
 
 import casadi as ca
 
-SPLIT_ABOVE_INSTRUCTIONS = 4000
+SPLIT_ABOVE_INSTRUCTIONS = 8000
 """SX Functions of more operations are split by :func:`split_sx_function` (by default); shorter
-ones compile in a few seconds and stay whole (a split costs run time: the values handed from one
-part to the next are stored and loaded, about 1 us on ``controller_sense``'s 5 us)."""
-MAX_C_FUNCTION_INSTRUCTIONS = 1000
-"""Largest part of a split Function, operations. gcc's register allocation and data-flow passes
-are superlinear in the length of a straight-line function: ``controller_sense`` (12,000
-operations) compiled at -O2 in 31 s whole, 27 s in parts of 3,000 and 15 s in parts of 1,000
-(gcc 12, one sitting)."""
+ones compile in seconds and stay whole. A split costs run time: the values handed from one part
+to the next are stored and loaded, and the MX wrapper copies the outputs (``controller_sense``,
+12,000 operations in three parts: about 1 us on its 5 us at -O2)."""
+MAX_C_FUNCTION_INSTRUCTIONS = 6000
+"""Largest part of a split Function, operations (the parts have between half of it and it).
+gcc's register allocation and data-flow passes are superlinear in the length of a straight-line
+function: ``controller_sense`` compiled at -O2 in 39 s whole and in 15.8 s in three parts cut
+where the fewest values cross (15-17 s in parts of 1,000-4,000; gcc 12, one sitting)."""
 
 _NOT_SPLIT = (ca.OP_CALL, ca.OP_PARAMETER)
 """Operations the splitter does not re-create (a Function holding one is left whole)."""

@@ -226,11 +226,12 @@ class MpcProblem:
 
         * ``mpc_prediction(mpc_input, mpc_params) -> (x0, x_ref_1..l, r_f_0..l-1, r_h_0..l-1,
           yaw_0..l-1, mass)``: the reference and the moment arms (module docstring).
-        * ``trunk_discrete(r_f, r_h, r_com_B, mass, inertia_B, yaw) -> (Ad, Bd)``: eq. 2-4.
-        * ``mpc_free_response(Ad, x, x_ref) -> (x_next, err)``: one step of X = A^p X(0).
-        * ``mpc_gamma(Ad, G) -> Ad G``: one block of B^p (eq. 8) from the one above it.
-        * ``mpc_cost_terminal(err, mpc_params) -> (P, lam)`` and ``mpc_cost_to_go(Ad, P_next,
-          lam_next, err, mpc_params) -> (P, lam)``: the backward recursions of the cost.
+        * ``mpc_discrete(r_f, r_h, r_com_B, mass, inertia_B, yaw) -> (Ad_yaw, Bd)``: eq. 2-4
+          (``model.trunk.trunk_discrete``), A(k) as its non-constant entries ``Ad_yaw``.
+        * ``mpc_free_response(Ad_yaw, x, x_ref) -> (x_next, err)``: one step of X = A^p X(0).
+        * ``mpc_gamma(Ad_yaw, G) -> A G``: one block of B^p (eq. 8) from the one above it.
+        * ``mpc_cost_terminal(err, mpc_params) -> (P, lam)`` and ``mpc_cost_to_go(Ad_yaw,
+          P_next, lam_next, err, mpc_params) -> (P, lam)``: the backward recursions of the cost.
         * ``mpc_hessian_column(P_next, Bd, lam_next, mpc_input, mpc_params) -> (PB, H_jj, g_j)``
           and ``mpc_hessian_block(G, PB) -> (H_ij, H_ji)``: the blocks of H and g.
         * ``mpc_constraints(mpc_params) -> (A, lba, uba, lbx, ubx)``: eq. 9's constraints.
@@ -239,8 +240,22 @@ class MpcProblem:
         from the model's structure (the wrapper pads the smaller ones with structural zeros).
         """
         l, nx, nu = self.horizon, TRUNK_STATE.size, TRUNK_INPUT.size
-        disc = trunk_discrete(float(self.dt))
-        ad_sp, bd_sp = disc.sparsity_out("Ad"), disc.sparsity_out("Bd")
+        # Eq. 2-4 with A(k) handed on as its non-constant entries only (the yaw terms): the blocks
+        # rebuild A(k) around them, so its constant entries (1, dt, dt^2/2) fold into their
+        # arithmetic as in one expanded graph.
+        exact = trunk_discrete(float(self.dt))
+        model_in = [ca.SX.sym(exact.name_in(i), exact.sparsity_in(i)) for i in range(exact.n_in())]
+        ad_expr, bd_expr = exact.call(model_in)
+        ad_sp, bd_sp = ad_expr.sparsity(), bd_expr.sparsity()
+        ad_nz = [ad_expr.nz[i] for i in range(ad_expr.nnz())]
+        varying = [i for i, e in enumerate(ad_nz) if not e.is_constant()]
+        disc = ca.Function("mpc_discrete", model_in,
+                           [ca.vertcat(*[ad_nz[i] for i in varying]), bd_expr],
+                           exact.name_in(), ["Ad_yaw", "Bd"])
+        ad_yaw = ca.SX.sym("Ad_yaw", len(varying))
+        ad_entries = [ad_yaw[varying.index(i)] if i in varying else e
+                      for i, e in enumerate(ad_nz)]
+        Ad = ca.SX(ad_sp, ca.vertcat(*ad_entries))
         mi, mp = ca.SX.sym("mpc_input", MPC_INPUT.size), ca.SX.sym("mpc_params", MPC_PARAMS.size)
         par = MPC_PARAMS.unpack(mp)
         ref = self._reference(mi, mp)
@@ -256,26 +271,26 @@ class MpcProblem:
         # Q = diag(q_theta, q_p, q_omega, q_v, 0): the G weights are structural zeros.
         q = ca.vertcat(par["q_theta"], par["q_p"], par["q_omega"], par["q_v"], ca.SX(3, 1))
         Q = ca.diag(q)
-        Ad = ca.SX.sym("Ad", ad_sp)
         g_sp = _closure(bd_sp, lambda sp: ca.mtimes(Ad, ca.SX.sym("G", sp)).sparsity())
         p_sp = _closure(Q.sparsity(), lambda sp: (Q + ca.mtimes(
             [Ad.T, ca.SX.sym("P", sp), Ad])).sparsity())
 
         x, x_ref = ca.SX.sym("x", nx), ca.SX.sym("x_ref", nx)
         x_next = ca.mtimes(Ad, x)
-        free = ca.Function("mpc_free_response", [Ad, x, x_ref], [x_next, x_next - x_ref],
-                           ["Ad", "x", "x_ref"], ["x_next", "err"])
+        free = ca.Function("mpc_free_response", [ad_yaw, x, x_ref], [x_next, x_next - x_ref],
+                           ["Ad_yaw", "x", "x_ref"], ["x_next", "err"])
         G = ca.SX.sym("G", g_sp)
-        gamma = ca.Function("mpc_gamma", [Ad, G], [ca.mtimes(Ad, G)], ["Ad", "G"], ["AG"])
+        gamma = ca.Function("mpc_gamma", [ad_yaw, G], [ca.mtimes(Ad, G)], ["Ad_yaw", "G"],
+                            ["AG"])
 
         err, P_next, lam_next = ca.SX.sym("err", nx), ca.SX.sym("P_next", p_sp), ca.SX.sym(
             "lam_next", nx)
         terminal = ca.Function("mpc_cost_terminal", [err, mp], [Q, ca.mtimes(Q, err)],
                                ["err", "mpc_params"], ["P", "lam"])
         cost_to_go = ca.Function(
-            "mpc_cost_to_go", [Ad, P_next, lam_next, err, mp],
+            "mpc_cost_to_go", [ad_yaw, P_next, lam_next, err, mp],
             [Q + ca.mtimes([Ad.T, P_next, Ad]), ca.mtimes(Q, err) + ca.mtimes(Ad.T, lam_next)],
-            ["Ad", "P_next", "lam_next", "err", "mpc_params"], ["P", "lam"])
+            ["Ad_yaw", "P_next", "lam_next", "err", "mpc_params"], ["P", "lam"])
 
         # H_ij = sum_{k>j} Gam[k][i]^T Q Gam[k][j] = Gam[j+1][i]^T P_{j+1} B(j) for i <= j.
         # The force term is r |U - U_nom|^2 with U_nom the static support (m g / 2 on each foot)
@@ -348,7 +363,7 @@ class MpcProblem:
         pred = fn["mpc_prediction"](mpc_input=mi, mpc_params=mp)
         Ad, Bd = [], []
         for k in range(l):
-            a, b = fn["trunk_discrete"](pred[f"r_f_{k}"], pred[f"r_h_{k}"],
+            a, b = fn["mpc_discrete"](pred[f"r_f_{k}"], pred[f"r_h_{k}"],
                                         MPC_INPUT.get(mi, "r_com"), pred["mass"],
                                         MPC_PARAMS.get(mp, "inertia"), pred[f"yaw_{k}"])
             Ad.append(a)

@@ -66,7 +66,7 @@ def controller():
 def test_the_controller_functions_split_bit_for_bit(controller):
     sense = controller.functions[0]
     assert sense.name() == "controller_sense"
-    assert sense.n_instructions() > 2 * SPLIT_ABOVE_INSTRUCTIONS  # worth splitting
+    assert sense.n_instructions() > SPLIT_ABOVE_INSTRUCTIONS  # split by generate_c
     rng = np.random.default_rng(1)
     for f in controller.functions:
         g = split_sx_function(f, above=0)
