@@ -396,12 +396,22 @@ class MpcProblem:
             g_blocks.append(g_j)
             for i in range(j):
                 blocks[i][j], blocks[j][i] = fn["mpc_hessian_block"](gam[j + 1][i], pb)
-        H = ca.blockcat(blocks)
+        H = _assemble_blocks(blocks, TRUNK_INPUT.size)
         g = ca.vertcat(*g_blocks)
         A, lba, uba, lbx, ubx = fn["mpc_constraints"](mp)
         return ca.Function("mpc_qp", [mi, mp], [H, g, A, lba, uba, lbx, ubx],
                            ["mpc_input", "mpc_params"],
                            ["H", "g", "A", "lba", "uba", "lbx", "ubx"])
+
+
+def _assemble_blocks(blocks: list[list[ca.MX]], n: int) -> ca.MX:
+    """The dense matrix of l x l dense n x n MX blocks, written with one gather of the blocks'
+    entries (``ca.blockcat`` writes each block column through a sparse transpose: slower)."""
+    l = len(blocks)
+    stacked = ca.vertcat(*[ca.vec(blocks[i][j]) for j in range(l) for i in range(l)])
+    index = [((c // n) * l + r // n) * n * n + (c % n) * n + r % n
+             for c in range(l * n) for r in range(l * n)]
+    return ca.reshape(stacked[index], l * n, l * n)
 
 
 def _closure(sp: ca.Sparsity, step) -> ca.Sparsity:
