@@ -229,11 +229,11 @@ class MpcProblem:
         * ``mpc_discrete(r_f, r_h, r_com_B, mass, inertia_B, yaw) -> (Ad_yaw, Bd)``: eq. 2-4
           (``model.trunk.trunk_discrete``), A(k) as its non-constant entries ``Ad_yaw``.
         * ``mpc_free_response(Ad_yaw, x, x_ref) -> (x_next, err)``: one step of X = A^p X(0).
-        * ``mpc_gamma(Ad_yaw, G) -> A G``: one block of B^p (eq. 8) from the one above it.
         * ``mpc_cost_terminal(err, mpc_params) -> (P, lam)`` and ``mpc_cost_to_go(Ad_yaw,
           P_next, lam_next, err, mpc_params) -> (P, lam)``: the backward recursions of the cost.
         * ``mpc_hessian_column(P_next, Bd, lam_next, mpc_input, mpc_params) -> (PB, H_jj, g_j)``
-          and ``mpc_hessian_block(G, PB) -> (H_ij, H_ji)``: the blocks of H and g.
+          and ``mpc_hessian_block(Ad_yaw, G, PB) -> (AG, H_ij)``: the blocks of H and g; the
+          latter also steps G = Gam[j][i] of B^p (eq. 8) to AG = Gam[j+1][i] = A(j) G.
         * ``mpc_constraints(mpc_params) -> (A, lba, uba, lbx, ubx)``: eq. 9's constraints.
 
         ``G`` and ``P_next`` take the union of the patterns they meet along the horizon, found
@@ -280,8 +280,6 @@ class MpcProblem:
         free = ca.Function("mpc_free_response", [ad_yaw, x, x_ref], [x_next, x_next - x_ref],
                            ["Ad_yaw", "x", "x_ref"], ["x_next", "err"])
         G = ca.SX.sym("G", g_sp)
-        gamma = ca.Function("mpc_gamma", [ad_yaw, G], [ca.mtimes(Ad, G)], ["Ad_yaw", "G"],
-                            ["AG"])
 
         err, P_next, lam_next = ca.SX.sym("err", nx), ca.SX.sym("P_next", p_sp), ca.SX.sym(
             "lam_next", nx)
@@ -310,9 +308,10 @@ class MpcProblem:
                              ["P_next", "Bd", "lam_next", "mpc_input", "mpc_params"],
                              ["PB", "H_jj", "g_j"])
         PB = ca.SX.sym("PB", pb.sparsity())
-        hij = 2.0 * ca.mtimes(G.T, PB)
-        block = ca.Function("mpc_hessian_block", [G, PB], [hij, hij.T], ["G", "PB"],
-                            ["H_ij", "H_ji"])
+        g_next = ca.mtimes(Ad, G)
+        block = ca.Function("mpc_hessian_block", [ad_yaw, G, PB],
+                            [g_next, 2.0 * ca.mtimes(g_next.T, PB)], ["Ad_yaw", "G", "PB"],
+                            ["AG", "H_ij"])
 
         # Friction pyramid and force bounds.
         mu, fz_max = par["mu"], par["fz_max"]
@@ -334,16 +333,17 @@ class MpcProblem:
         ubx = ca.repmat(ubx_step, l, 1)
         constraints = ca.Function("mpc_constraints", [mp], [A, lba, uba, lbx, ubx],
                                   ["mpc_params"], ["A", "lba", "uba", "lbx", "ubx"])
-        return {f.name(): f for f in (prediction, disc, free, gamma, terminal, cost_to_go,
+        return {f.name(): f for f in (prediction, disc, free, terminal, cost_to_go,
                                       column, block, constraints)}
 
     def qp_function(self) -> ca.Function:
         """The condensed QP of eq. 5-9 as the Function ``mpc_qp``.
 
-        An MX Function that only calls the SX blocks of :meth:`qp_blocks` and concatenates
-        their results: CasADi generates each block's C once (about 30 times less C than one
-        expanded graph), and every arithmetic operation is the expanded graph's
-        (``mpc_qp.expand()`` is that graph, the reference of the tests).
+        An MX Function that only calls the SX blocks of :meth:`qp_blocks` and gathers their
+        results: CasADi generates each block's C once (``mpc_step``'s C file about 200 KB,
+        against 935 KB for one expanded graph: gcc -O2 about 10x faster), and every arithmetic
+        operation is the expanded graph's (``mpc_qp.expand()`` is that graph, the reference of
+        the tests; the values agree to rounding: an expanded graph writes x * (1/y) as x / y).
 
         Inputs:
             mpc_input: [MPC_INPUT.size] layout ``MPC_INPUT``.
@@ -375,13 +375,6 @@ class MpcProblem:
             xf, e = fn["mpc_free_response"](Ad[k], xf, pred[f"x_ref_{k + 1}"])
             err.append(e)
 
-        # Gam[k][j] = A(k-1)..A(j+1) B(j): block (k, j) of B^p (eq. 8), k = 1..l, j < k.
-        gam = [[None] * l for _ in range(l + 1)]
-        for j in range(l):
-            gam[j + 1][j] = Bd[j]
-            for k in range(j + 1, l):
-                gam[k + 1][j] = fn["mpc_gamma"](Ad[k], gam[k][j])
-
         # Backward recursions: P_m = sum_{k>=m} Phi(k,m)^T Q Phi(k,m), lam_m likewise for e.
         P = [None] * (l + 1)
         lam = [None] * (l + 1)
@@ -389,14 +382,20 @@ class MpcProblem:
         for m in range(l - 1, 0, -1):
             P[m], lam[m] = fn["mpc_cost_to_go"](Ad[m], P[m + 1], lam[m + 1], err[m], mp)
 
-        blocks = [[None] * l for _ in range(l)]
-        g_blocks = []
+        # H_ij = Gam[j+1][i]^T P_{j+1} B(j) (i <= j), Gam[k][i] = A(k-1)..A(i+1) B(i) the block
+        # (k, i) of B^p (eq. 8), stepped along each block row i as j grows.
+        blocks: dict[tuple[int, int], ca.MX] = {}
+        pb, g_blocks = [], []
         for j in range(l):
-            pb, blocks[j][j], g_j = fn["mpc_hessian_column"](P[j + 1], Bd[j], lam[j + 1], mi, mp)
+            pb_j, blocks[j, j], g_j = fn["mpc_hessian_column"](P[j + 1], Bd[j], lam[j + 1], mi,
+                                                               mp)
+            pb.append(pb_j)
             g_blocks.append(g_j)
-            for i in range(j):
-                blocks[i][j], blocks[j][i] = fn["mpc_hessian_block"](gam[j + 1][i], pb)
-        H = _assemble_blocks(blocks, TRUNK_INPUT.size)
+        for i in range(l):
+            gam = Bd[i]
+            for j in range(i + 1, l):
+                gam, blocks[i, j] = fn["mpc_hessian_block"](Ad[j], gam, pb[j])
+        H = _assemble_symmetric(blocks, l, TRUNK_INPUT.size)
         g = ca.vertcat(*g_blocks)
         A, lba, uba, lbx, ubx = fn["mpc_constraints"](mp)
         return ca.Function("mpc_qp", [mi, mp], [H, g, A, lba, uba, lbx, ubx],
@@ -404,13 +403,18 @@ class MpcProblem:
                            ["H", "g", "A", "lba", "uba", "lbx", "ubx"])
 
 
-def _assemble_blocks(blocks: list[list[ca.MX]], n: int) -> ca.MX:
-    """The dense matrix of l x l dense n x n MX blocks, written with one gather of the blocks'
-    entries (``ca.blockcat`` writes each block column through a sparse transpose: slower)."""
-    l = len(blocks)
-    stacked = ca.vertcat(*[ca.vec(blocks[i][j]) for j in range(l) for i in range(l)])
-    index = [((c // n) * l + r // n) * n * n + (c % n) * n + r % n
-             for c in range(l * n) for r in range(l * n)]
+def _assemble_symmetric(blocks: dict[tuple[int, int], ca.MX], l: int, n: int) -> ca.MX:
+    """The dense symmetric matrix of l x l blocks of n x n from its blocks (i, j), i <= j, with
+    one gather of their entries (block (j, i) read transposed; ``ca.blockcat`` writes each block
+    column through a sparse transpose, slower)."""
+    order = sorted(blocks)
+    stacked = ca.vertcat(*[ca.vec(blocks[ij]) for ij in order])
+    start = {ij: k * n * n for k, ij in enumerate(order)}
+    index = []
+    for c in range(l * n):
+        for r in range(l * n):
+            (i, a), (j, b) = divmod(r, n), divmod(c, n)
+            index.append(start[i, j] + b * n + a if i <= j else start[j, i] + a * n + b)
     return ca.reshape(stacked[index], l * n, l * n)
 
 

@@ -44,7 +44,7 @@ def test_the_blocks_are_called_not_expanded():
     qp = MpcProblem(10, 1 / 30).qp_function()
     assert qp.is_a("MXFunction")
     names = {f.name() for f in qp.find_functions()}
-    assert {"mpc_discrete", "mpc_gamma", "mpc_hessian_block", "mpc_cost_to_go"} <= names
+    assert {"mpc_discrete", "mpc_hessian_block", "mpc_cost_to_go"} <= names
     # The wrapper only calls and concatenates: a few hundred MX nodes against ~36,000
     # scalar operations of the expanded graph.
     assert qp.n_instructions() < 500
