@@ -99,14 +99,15 @@ def _uses_fast_qp(functions: list[ca.Function]) -> bool:
     return any(g.name() == FAST_QP_NAME for f in functions for g in [f, *f.find_functions()])
 
 
-def generate_c(name: str, functions: list[ca.Function], out_dir: Path) -> tuple[Path, Path]:
+def generate_c(name: str, functions: list[ca.Function], out_dir: Path,
+               split_above: int | None = None) -> tuple[Path, Path]:
     """Write ``name.c`` and ``name.h`` for ``functions`` into ``out_dir``.
 
-    An SX Function of more than ``codegen.split.SPLIT_ABOVE_INSTRUCTIONS`` operations is
-    written as several C functions (``codegen.split.split_sx_function``: the same operations,
-    bit for bit; gcc compiles the parts about twice as fast as one long function).
     The MPC's fast QP path is a CasADi external whose C body is copied into the file; its DAQP
     headers (:data:`~scalf_casadi.control.mpc.FAST_QP_INCLUDES`) are added when it is present.
+    With ``split_above``, an SX Function of more operations is written as several C functions
+    (:func:`~scalf_casadi.codegen.split.split_sx_function`: the same operations, bit for bit;
+    off by default, see ``codegen/split.py`` for what it costs and gains).
     """
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": True, "casadi_real": "double",
                                          "casadi_int": "long long int"})
@@ -114,7 +115,7 @@ def generate_c(name: str, functions: list[ca.Function], out_dir: Path) -> tuple[
         for header in FAST_QP_INCLUDES:
             gen.add_include(header)
     for f in functions:
-        gen.add(split_sx_function(f))
+        gen.add(f if split_above is None else split_sx_function(f, above=split_above))
     out_dir.mkdir(parents=True, exist_ok=True)
     gen.generate(str(out_dir) + os.sep)
     return out_dir / f"{name}.c", out_dir / f"{name}.h"

@@ -1,20 +1,24 @@
-"""One big SX Function -> the same operations in several C functions (shorter compiles).
+"""One big SX Function -> the same operations in several C functions (an opt-in build-time
+lever: ``codegen.build.generate_c(..., split_above=N)``).
 
-CasADi writes an SX Function as one straight-line C function; gcc's optimiser is superlinear in
-the length of a function (``controller_sense``: 12,000 operations, 290 KB of C in one function,
-took most of a minute at -O2). :func:`split_sx_function` cuts the function's operation list
-(its algorithm, in CasADi's order) into consecutive parts of at most ``max_instructions``
-operations, each an SX Function of its own, called in order from a thin MX Function with the
-original name, inputs and outputs:
+CasADi writes an SX Function as one straight-line C function, and gcc's register allocation and
+data-flow passes are superlinear in its length. :func:`split_sx_function` cuts the function's
+operation list (its algorithm, in CasADi's order) into consecutive parts, each an SX Function of
+its own, called in order from a thin MX Function with the original name, inputs and outputs:
 
 * part ``c`` takes the original inputs and the vectors ``v_d`` (d < c) of the values earlier
   parts computed that it uses, and returns ``v_c``, the values it computed that a later part
-  uses (the last part returns the original outputs);
+  uses (the last part returns the original outputs); constants and input entries are re-read
+  where they are used, and the cuts fall where the fewest values cross;
 * every operation is re-created from the same operands in the same order (a value of an earlier
   part becomes an input symbol of the later one), so the result equals the original bit for bit
-  (checked by ``tests/codegen/test_split.py``).
+  (``tests/codegen/test_split.py``).
 
-Only the C changes: Python's virtual machine keeps evaluating the original Function.
+Measured on ``controller_sense`` (12,000 operations; gcc 12 -O2, two shared cores): on a loaded
+machine it compiled in 39 s whole and 16 s in three parts; on a lightly loaded one the
+controller's file built in 13.8 s whole and 20.4 s split (``scripts/build_time_compare.py``, the
+MPC's file beside it with -j2). The split costs run time: the values handed on and the MX
+wrapper's output copies made the tick's median 17 % slower (2.4 us). Hence off by default.
 """
 
 from __future__ import annotations
@@ -22,15 +26,10 @@ from __future__ import annotations
 import casadi as ca
 
 SPLIT_ABOVE_INSTRUCTIONS = 8000
-"""SX Functions of more operations are split by :func:`split_sx_function` (by default); shorter
-ones compile in seconds and stay whole. A split costs run time: the values handed from one part
-to the next are stored and loaded, and the MX wrapper copies the outputs (``controller_sense``,
-12,000 operations in three parts: about 1 us on its 5 us at -O2)."""
+"""Shortest SX Function :func:`split_sx_function` splits by default, operations."""
 MAX_C_FUNCTION_INSTRUCTIONS = 6000
-"""Largest part of a split Function, operations (the parts have between half of it and it).
-gcc's register allocation and data-flow passes are superlinear in the length of a straight-line
-function: ``controller_sense`` compiled at -O2 in 39 s whole and in 15.8 s in three parts cut
-where the fewest values cross (15-17 s in parts of 1,000-4,000; gcc 12, one sitting)."""
+"""Largest part of a split Function, operations (the parts have between half of it and it;
+``controller_sense`` in parts of 1,000-6,000 compiled in 15-17 s on the loaded machine)."""
 
 _NOT_SPLIT = (ca.OP_CALL, ca.OP_PARAMETER)
 """Operations the splitter does not re-create (a Function holding one is left whole)."""
