@@ -5,10 +5,11 @@ holds.
 of a writable source checkout, else the user cache folder).
 
 The hash covers everything that shapes the binary: the generated C text, the compiler, its flags
-and the CasADi version. A folder holds the C source and header, the library and a
-``manifest.json``; it is rebuilt only when the hash changes (acados' ``is_code_reuse_possible``).
-The MPC's QP solver is part of the generated C (the fast path and its dual active set); only
-C holding CasADi's DAQP conic links the DAQP archive that ships in the casadi wheel.
+and the CasADi version. A folder holds the C sources and headers (one translation unit per
+function, compiled in parallel), the library and a ``manifest.json``; it is rebuilt only when
+the hash changes (acados' ``is_code_reuse_possible``). The MPC's QP solver is part of the
+generated C (the fast path and its dual active set); only C holding CasADi's DAQP conic links
+the DAQP archive that ships in the casadi wheel.
 
 Calls from Python go through ctypes with preallocated buffers (a few microseconds per call),
 not through ``casadi.external`` (about 100 us per call, see ``shared/TOOLCHAIN.md``).
@@ -31,6 +32,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from scalf_casadi.codegen.split import split_sx_function
 from scalf_casadi.config import REPO_ROOT, is_source_checkout
 from scalf_casadi.control.mpc import FAST_QP_INCLUDES, FAST_QP_NAME
 
@@ -76,8 +78,8 @@ class CompileOptions:
 
     Attributes:
         cc: C compiler (``$CC`` or ``gcc``).
-        opt_level: optimisation flag; -O2 is the default (the MPC's 1 MB of C takes ~10 s), or
-            ``$SCALF_OPT`` when set and not empty (an empty one passed "" to the linker).
+        opt_level: optimisation flag; -O2 is the default, or ``$SCALF_OPT`` when set and not
+            empty (an empty one passed "" to the linker).
         extra_flags: more compiler flags.
     """
 
@@ -107,12 +109,16 @@ def _uses_fast_qp(functions: list[ca.Function]) -> bool:
     return any(g.name() == FAST_QP_NAME for f in functions for g in [f, *f.find_functions()])
 
 
-def generate_c(name: str, functions: list[ca.Function], out_dir: Path) -> tuple[Path, Path]:
+def generate_c(name: str, functions: list[ca.Function], out_dir: Path,
+               split_above: int | None = None) -> tuple[Path, Path]:
     """Write ``name.c`` and ``name.h`` for ``functions`` into ``out_dir``.
 
     The MPC's fast QP path is a CasADi external whose C body is copied into the file; the
     headers it needs (:data:`~scalf_casadi.control.mpc.FAST_QP_INCLUDES`: none, it is pure C99)
-    are added when it is present.
+    are added when it is present. With ``split_above``, an SX Function of more operations is
+    written as several C functions (:func:`~scalf_casadi.codegen.split.split_sx_function`: the
+    same operations, bit for bit; off by default, see ``codegen/split.py`` for what it costs
+    and gains).
     """
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": True, "casadi_real": "double",
                                          "casadi_int": "long long int"})
@@ -120,20 +126,66 @@ def generate_c(name: str, functions: list[ca.Function], out_dir: Path) -> tuple[
         for header in FAST_QP_INCLUDES:
             gen.add_include(header)
     for f in functions:
-        gen.add(f)
+        gen.add(f if split_above is None else split_sx_function(f, above=split_above))
     out_dir.mkdir(parents=True, exist_ok=True)
     gen.generate(str(out_dir) + os.sep)
     return out_dir / f"{name}.c", out_dir / f"{name}.h"
 
 
-def _digest(c_text: str, opts: CompileOptions, sources: dict[str, str] | None = None) -> str:
+def generate_units(name: str, functions: list[ca.Function], out_dir: Path) -> list[Path]:
+    """One translation unit per function, for compiling in parallel: ``<name>_<function>.c``
+    (and its ``.h``) in ``out_dir`` (:func:`generate_c` of each). Returns the C files."""
+    return [generate_c(f"{name}_{f.name()}", [f], out_dir)[0] for f in functions]
+
+
+def _link_flags(c_files: list[Path]) -> list[str]:
+    """:func:`solver_link_flags` of the units together."""
+    return solver_link_flags("".join(c.read_text() for c in c_files))
+
+
+def _digest(c_files: list[Path], opts: CompileOptions,
+            sources: dict[str, str] | None = None) -> str:
     h = hashlib.sha256()
-    h.update(c_text.encode())
+    for c_file in c_files:
+        h.update(c_file.name.encode() + b"\0" + c_file.read_bytes() + b"\0")
     for fname in sorted(sources or {}):
         h.update(fname.encode() + b"\0" + sources[fname].encode() + b"\0")
-    h.update(json.dumps([opts.cc, opts.flags(), solver_link_flags(c_text),
-                         ca.__version__]).encode())
+    h.update(json.dumps([opts.cc, opts.flags(), _link_flags(c_files), ca.__version__]).encode())
     return h.hexdigest()[:16]
+
+
+def compile_jobs() -> int:
+    """Compilers run at once by :func:`build_library`: ``$SCALF_JOBS``, else the CPUs this
+    process may use."""
+    env = os.environ.get("SCALF_JOBS")
+    if env:
+        return max(1, int(env))
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def compile_objects(cmds: list[list[str]], jobs: int) -> None:
+    """Run the compile commands, at most ``jobs`` at once (a small ``make -j``).
+
+    Raises:
+        RuntimeError: a compiler failed (its command and output are in the message; the others
+            are waited for).
+    """
+    pending, running, failed = list(cmds), [], []
+    while pending or running:
+        while pending and len(running) < jobs:
+            cmd = pending.pop(0)
+            running.append((cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE,
+                                                  stderr=subprocess.STDOUT, text=True)))
+        cmd, proc = running.pop(0)
+        out, _ = proc.communicate()
+        if proc.returncode != 0:
+            failed.append(f"{' '.join(cmd)}\n{out[-4000:]}")
+            pending.clear()
+    if failed:
+        raise RuntimeError("\n".join(failed))
 
 
 def build_library(name: str, functions: list[ca.Function],
@@ -141,9 +193,11 @@ def build_library(name: str, functions: list[ca.Function],
                   c_name: str | None = None) -> Path:
     """Generate, compile (if the hash is new) and return the path of ``lib<name>.so``.
 
-    ``sources``: more files of the library (name -> text, part of the hash), written beside the
-    generated C; the ``.c`` ones are compiled into the library with it (the C tick). ``c_name``:
-    the generated C file's name (default ``name``).
+    Each function is its own translation unit (:func:`generate_units`); the units compile in
+    parallel (:func:`compile_jobs` at once) and link into one library. ``sources``: more files
+    of the library (name -> text, part of the hash), written beside the generated C; the ``.c``
+    ones are compiled into the library with it (the C tick). ``c_name``: the prefix of the
+    generated C files (default ``name``).
 
     Raises:
         CompilerNotFound: no C compiler on PATH.
@@ -153,8 +207,8 @@ def build_library(name: str, functions: list[ca.Function],
     if shutil.which(opts.cc) is None:
         raise CompilerNotFound(f"C compiler {opts.cc!r} not found")
     with tempfile.TemporaryDirectory() as tmp:
-        c_file, h_file = generate_c(c_name or name, functions, Path(tmp))
-        digest = _digest(c_file.read_text(), opts, sources)
+        c_files = generate_units(c_name or name, functions, Path(tmp))
+        digest = _digest(c_files, opts, sources)
         folder = BUILD_DIR / f"{name}-{digest}"
         lib = folder / f"lib{name}.so"
         manifest = folder / "manifest.json"
@@ -168,23 +222,40 @@ def build_library(name: str, functions: list[ca.Function],
         with build_lock(folder / ".lock"):
             if lib.is_file() and manifest.is_file():
                 return lib
-            shutil.copy(c_file, folder / c_file.name)
-            shutil.copy(h_file, folder / h_file.name)
+            for c_file in c_files:
+                shutil.copy(c_file, folder / c_file.name)
+                shutil.copy(c_file.with_suffix(".h"), folder / f"{c_file.stem}.h")
             for fname, text in (sources or {}).items():
                 (folder / fname).write_text(text)
-            extra_c = [str(folder / f) for f in sorted(sources or {}) if f.endswith(".c")]
-            tmp_lib = f"{lib}.{os.getpid()}.tmp"
-            link = solver_link_flags(c_file.read_text())
-            cmd = [opts.cc, *opts.flags(), f"-I{folder}", str(folder / c_file.name), *extra_c,
-                   "-o", tmp_lib, *link]
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise RuntimeError(f"compiling {name} failed:\n{' '.join(cmd)}\n"
-                                   f"{proc.stderr[-4000:]}")
+            link = _link_flags(c_files)
+            include = [f"-I{folder}", *(f for f in link if f.startswith("-I"))]
+            compile_flags = [f for f in opts.flags() if f != "-shared"]
+            # Objects and library are this process's own files (pid in the name) until renamed;
+            # one unit compiles and links in one call.
+            units = [str(folder / c.name) for c in c_files]
+            units += [str(folder / f) for f in sorted(sources or {}) if f.endswith(".c")]
+            objects = ([f"{folder / Path(c).stem}.{os.getpid()}.o" for c in units]
+                       if len(units) > 1 else [])
+            try:
+                compile_objects([[opts.cc, *compile_flags, *include, "-c", c, "-o", o]
+                                 for c, o in zip(units, objects)], compile_jobs())
+                tmp_lib = f"{lib}.{os.getpid()}.tmp"
+                cmd = [opts.cc, *opts.flags(), *(include if not objects else []),
+                       *(objects or units), "-o", tmp_lib, *link]
+                proc = subprocess.run(cmd, check=False, capture_output=True, text=True)
+                if proc.returncode != 0:
+                    raise RuntimeError(f"{' '.join(cmd)}\n{proc.stderr[-4000:]}")
+            except RuntimeError as e:
+                raise RuntimeError(f"compiling {name} failed:\n{e}") from None
+            finally:
+                for o in objects:
+                    with contextlib.suppress(FileNotFoundError):
+                        os.remove(o)
             os.replace(tmp_lib, lib)
             tmp_manifest = folder / f"manifest.{os.getpid()}.tmp"
             tmp_manifest.write_text(json.dumps({
                 "name": name, "hash": digest, "functions": [f.name() for f in functions],
+                "sources": [c.name for c in c_files] + sorted(sources or {}),
                 "compiler": [opts.cc, *opts.flags()], "link": link,
                 "casadi": ca.__version__}, indent=2))
             os.replace(tmp_manifest, manifest)
