@@ -32,7 +32,6 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from scalf_casadi.codegen.split import split_sx_function
 from scalf_casadi.config import REPO_ROOT, is_source_checkout
 from scalf_casadi.control.mpc import FAST_QP_INCLUDES, FAST_QP_NAME
 
@@ -109,16 +108,12 @@ def _uses_fast_qp(functions: list[ca.Function]) -> bool:
     return any(g.name() == FAST_QP_NAME for f in functions for g in [f, *f.find_functions()])
 
 
-def generate_c(name: str, functions: list[ca.Function], out_dir: Path,
-               split_above: int | None = None) -> tuple[Path, Path]:
+def generate_c(name: str, functions: list[ca.Function], out_dir: Path) -> tuple[Path, Path]:
     """Write ``name.c`` and ``name.h`` for ``functions`` into ``out_dir``.
 
     The MPC's fast QP path is a CasADi external whose C body is copied into the file; the
     headers it needs (:data:`~scalf_casadi.control.mpc.FAST_QP_INCLUDES`: none, it is pure C99)
-    are added when it is present. With ``split_above``, an SX Function of more operations is
-    written as several C functions (:func:`~scalf_casadi.codegen.split.split_sx_function`: the
-    same operations, bit for bit; off by default, see ``codegen/split.py`` for what it costs
-    and gains).
+    are added when it is present.
     """
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": True, "casadi_real": "double",
                                          "casadi_int": "long long int"})
@@ -126,7 +121,7 @@ def generate_c(name: str, functions: list[ca.Function], out_dir: Path,
         for header in FAST_QP_INCLUDES:
             gen.add_include(header)
     for f in functions:
-        gen.add(f if split_above is None else split_sx_function(f, above=split_above))
+        gen.add(f)
     out_dir.mkdir(parents=True, exist_ok=True)
     gen.generate(str(out_dir) + os.sep)
     return out_dir / f"{name}.c", out_dir / f"{name}.h"
