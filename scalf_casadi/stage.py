@@ -18,8 +18,8 @@ tick calls it on pointers to its buffers, without copying.
 
 Every field is a field of the tick's flat layouts (same name, size, unit), so a pipeline of
 stages is wired by name (``control/sense.py``), and the table of the docs is generated from the
-stages (:func:`stage_rows`). The function is an SX graph; called from the MX graph of the tick it
-stays a C function of its own in the generated code.
+stages (:func:`stage_rows`). The function is an SX graph; the tick's wiring calls it from an MX graph,
+which the controller expands into one SX graph (``control/sense.py``).
 """
 
 from __future__ import annotations

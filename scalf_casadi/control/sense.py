@@ -15,9 +15,21 @@ import functools
 import casadi as ca
 
 from scalf_casadi.control.layouts import AUX, CTRL_PARAMS, ESTIMATE, ESTIMATE_WRENCH, MEMORY
-from scalf_casadi.control.stages import (attitude, com, contact, gait, inputs, joints,
-                                         leg_kinematics, legs, mpc_input, stand, swing,
-                                         terrain, trunk)
+from scalf_casadi.control.stages import (
+    attitude,
+    com,
+    contact,
+    gait,
+    inputs,
+    joints,
+    leg_kinematics,
+    legs,
+    mpc_input,
+    stand,
+    swing,
+    terrain,
+    trunk,
+)
 from scalf_casadi.control.stages.actuate import build_actuate_function  # noqa: F401
 from scalf_casadi.estimation.mass_com import MASS_COM
 from scalf_casadi.estimation.paper import PAPER_DIAGNOSTICS, PAPER_STAGE
@@ -66,10 +78,18 @@ def _gather(layout: Layout, values: dict) -> ca.MX:
 
 
 def build_sense_function(robot: RobotDescription, height: float) -> ca.Function:
+    """``controller_sense`` as one SX graph: :func:`wire_sense_function` expanded (the same
+    operations on the same values, bit for bit, without the calls between the stages, which
+    cost the 1 kHz tick about half its time again in C)."""
+    return wire_sense_function(robot, height).expand()
+
+
+def wire_sense_function(robot: RobotDescription, height: float) -> ca.Function:
     """``controller_sense`` (mem, sensors, command, params) -> (mem_next, mpc_input, due, aux,
-    estimate): the stages of :func:`sense_stages`, wired by name. Each stage reads the whole
-    memory and parameter vectors and the output vectors of the stages it reads; memory fields
-    no stage owns (those of ``controller_actuate``) pass through."""
+    estimate): the stages of :func:`sense_stages`, wired by name, as an MX function calling each
+    stage's SX function. Each stage reads the whole memory and parameter vectors and the output
+    vectors of the stages it reads; memory fields no stage owns (those of
+    ``controller_actuate``) pass through."""
     mem = ca.MX.sym("mem", MEMORY.size)
     sens = ca.MX.sym("sensors", SENSORS.size)
     cmd = ca.MX.sym("command", COMMAND.size)

@@ -3,16 +3,26 @@
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 import pytest
 
 from scalf_casadi.config import ControllerConfig
 from scalf_casadi.control.controller import CTRL_PARAMS, ESTIMATE, MEMORY
-from scalf_casadi.control.sense import (DOC, TABLE_MARKERS, build_sense_function, pipeline_doc,
-                                        pipeline_table, sense_stages)
+from scalf_casadi.control.params import controller_params, initial_memory
+from scalf_casadi.control.sense import (
+    DOC,
+    TABLE_MARKERS,
+    build_sense_function,
+    pipeline_doc,
+    pipeline_table,
+    sense_stages,
+    wire_sense_function,
+)
 from scalf_casadi.estimation.mass_com import MASS_COM
 from scalf_casadi.estimation.paper import PAPER_STAGE
 from scalf_casadi.estimation.wrench import WRENCH_STAGE
 from scalf_casadi.kinematics.robot import load_robot
+from scalf_casadi.signals import SENSORS
 
 ROOT = Path(__file__).resolve().parents[2]
 ACTUATE_MEMORY = {"swing_lead", "tau_cmd"}   # controller_actuate's own memory fields
@@ -58,14 +68,27 @@ def test_both_estimators_return_the_one_estimate_first():
     assert names[start:start + len(MASS_COM.names)] == MASS_COM.names
 
 
-def test_stages_are_separate_c_functions(stages, tmp_path):
-    f = build_sense_function(load_robot(), ControllerConfig().height)
-    gen = ca.CodeGenerator("sense.c")
-    gen.add(f)
-    gen.generate(str(tmp_path) + "/")
-    text = (tmp_path / "sense.c").read_text()
+def test_the_tick_expands_the_wired_stages_bit_for_bit(stages):
+    """The wiring calls each stage's named function; the tick's graph is that wiring expanded,
+    the same values bit for bit (the shipped parameters; random memory, sensors and command)."""
+    robot, height = load_robot(), ControllerConfig().height
+    wired = wire_sense_function(robot, height)
+    called = {g.name() for g in wired.find_functions()}
     for st in stages:
-        assert f"/* {st.function_name}:(" in text, st.function_name  # one C function each
+        assert st.function_name in called, st.function_name
+    sense = build_sense_function(robot, height)
+    assert sense.name() == "controller_sense" and sense.is_a("SXFunction")
+    rng = np.random.default_rng(3)
+    cfg = ControllerConfig()
+    mem0, params = initial_memory(cfg), controller_params(cfg, robot)
+    for trial in range(5):
+        sensors = rng.normal(scale=0.3, size=SENSORS.size)
+        sensors[0] = 1.0
+        args = [mem0 + rng.normal(scale=1e-3 * trial, size=mem0.size), sensors,
+                rng.normal(scale=0.3, size=3), params]
+        for a, b in zip(wired.call([ca.DM(x) for x in args]),
+                        sense.call([ca.DM(x) for x in args])):
+            assert np.array_equal(a.full(), b.full(), equal_nan=True)
 
 
 def test_the_committed_table_matches_the_code():
