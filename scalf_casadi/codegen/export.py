@@ -137,19 +137,6 @@ class BuildReport:
     max_dtau: float
 
 
-def read_values_text(text: str) -> np.ndarray:
-    """Numbers of a scalf text file's content (``#`` starts a comment), in order."""
-    values: list[float] = []
-    for line in text.splitlines():
-        values += [float(tok) for tok in line.split("#", 1)[0].split()]
-    return np.array(values)
-
-
-def read_values(path: Path) -> np.ndarray:
-    """Numbers of a scalf text file (``#`` starts a comment), in order."""
-    return read_values_text(Path(path).read_text())
-
-
 def parse_check_line(text: str) -> tuple[int, int, float]:
     """(ticks, constrained solves, max |dtau| N m) of ``make check``'s line in ``text``."""
     m = CHECK_LINE.search(text)
