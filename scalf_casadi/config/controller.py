@@ -46,8 +46,10 @@ class MpcConfig:
     fz_max: float = spec(4000.0, "maximum vertical force of one foot, N", gt=0.0)
     height_integral: float = spec(0.0, "beyond the paper: gain k_h of the integral of the "
                                   "height error H_b - h added to the MPC's height reference "
-                                  "while trotting (control/friction.py; 0: off, the paper's "
-                                  "z_ref), 1/s", ge=0.0, le=20.0)
+                                  "while trotting, with controller.com.method = 'wrench' "
+                                  "only (eq. 24 reads the payload's mass too late: the "
+                                  "integral winds up; control/friction.py; 0: off, the "
+                                  "paper's z_ref), 1/s", ge=0.0, le=20.0)
     height_integral_limit: float = spec(0.05, "bound of the height integral's reference "
                                         "offset, m", ge=0.0, le=0.2)
     velocity_integral: float = spec(0.0, "beyond the paper: gain of the integral of the "

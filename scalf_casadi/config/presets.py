@@ -58,9 +58,13 @@ REALISM_PRESETS: dict[str, dict] = {
         # The feet land late through the actuator lag and the friction: the leg odometry's
         # weight ramps up from the sensed contact (slope-up: velocity estimate 3.3 -> 1.1 cm/s
         # too fast along the slope, seed 0; estimation/state_estimator.py odometry_trust).
+        # The contact-aware stance for every method, the paper's too (its method preset leaves
+        # the clock's stance, which the ideal plant trots with): with the actuator lag a
+        # scheduled stance foot lands late, and the clock's stance forces on a foot still in
+        # the air made V-A fall at 1.46 s (seed 0; 5 of 5 seeds trot 20 s with it).
         "controller": {"estimator": {"attitude": "filter", "joint_velocity": "difference"},
                        "mpc": {"height_integral": 2.0, "velocity_integral": 1.0},
-                       "gait": {"trust_from_contact": True},
+                       "gait": {"trust_from_contact": True, "contact_aware": True},
                        "com": {"method": "wrench"},
                        "wrench": {"sigma_force": 190.0, "detect_mass": 5.0,
                                   "sigma_moment": 300.0, "torque_offset_time": 0.5,

@@ -61,7 +61,12 @@ def controller_params(cfg: ControllerConfig, robot: RobotDescription) -> np.ndar
         leg_acceleration=float(cfg.wrench.leg_acceleration),
         ddq_cutoff=cfg.wrench.ddq_cutoff_hz, wrench_payload_height=cfg.wrench.payload_height,
         friction_stance=cfg.friction.stance, friction_swing=cfg.friction.swing,
-        height_ki=cfg.mpc.height_integral, height_i_limit=cfg.mpc.height_integral_limit,
+        # The height integral only with the wrench estimator, which feeds the MPC the payload's
+        # mass within a second: with eq. 24's identification (seconds after the load) the
+        # integral winds up under the unmodelled weight and the trunk falls when the mass
+        # arrives (a held-out 134 kg payload, realistic sensing).
+        height_ki=cfg.mpc.height_integral * (cfg.com.method == "wrench"),
+        height_i_limit=cfg.mpc.height_integral_limit,
         trust_from_contact=float(cfg.gait.trust_from_contact and cfg.com.method == "wrench"),
         v_ref_ki=cfg.mpc.velocity_integral, v_ref_i_limit=cfg.mpc.velocity_integral_limit,
         pyl_sampling=float(cfg.payload_id.sampling == "cycles"),

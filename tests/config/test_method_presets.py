@@ -66,3 +66,24 @@ def test_the_preset_scales_like_the_defaults_for_another_robot():
 def test_bad_values_name_the_key(override, words):
     with pytest.raises(ConfigError, match=words.replace("[", r"\[").replace("]", r"\]")):
         load_scenario("com-offset", [override])
+
+
+def test_realistic_sensing_keeps_the_contact_aware_stance_and_gates_the_height_integral():
+    # The paper's column under realistic sensing: the contact-aware stance (the clock's stance
+    # fell with the actuator lag), and the MPC's height integral with the wrench estimator only.
+    from scalf_casadi.control.params import controller_params
+    from scalf_casadi.control.layouts import CTRL_PARAMS
+    from scalf_casadi.kinematics.robot import load_robot
+
+    robot = load_robot()
+    gains = {}
+    for method in ("paper", "paper-tuned", "wrench"):
+        cfg = load_scenario("com-offset", ['plant.realism="realistic"',
+                                           f'controller.com.method="{method}"'])
+        c = cfg.controller
+        assert c.gait.contact_aware, method
+        assert c.mpc.height_integral == 2.0, method
+        gains[method] = float(CTRL_PARAMS.unpack(controller_params(c, robot))["height_ki"][0])
+    assert gains == {"paper": 0.0, "paper-tuned": 0.0, "wrench": 2.0}
+    ideal = load_scenario("com-offset").controller
+    assert not ideal.gait.contact_aware  # the ideal plant runs the paper's clock
