@@ -258,7 +258,7 @@ def robot_sources(name: str) -> dict[str, str]:
     from scalf_casadi.kinematics.robot import load_robot_spec, urdf_values
 
     return {**{k: v for k, v in load_robot_spec(name).sources.items()
-               if not k.startswith("realistic.")},
+               if not k.startswith(("realistic.", "realistic_controller."))},
             **{k: source for k, (_, source) in urdf_values(name).items()}}
 
 
@@ -311,7 +311,8 @@ def realism_preset(realism: str, name: str) -> dict:
     the current loop's bandwidth as the lag ``1 / (2 pi f)``, the gearbox friction, the encoder
     count through the gear), the :data:`ACTUATION_PRESETS` of its kind, and the controller
     settings of Scalf-III's realistic preset with every dimensional value scaled by
-    :data:`ROBOT_SCALING` (the wrench estimator's noise levels ~ mass, ...).
+    :data:`ROBOT_SCALING` (the wrench estimator's noise levels ~ mass, ...), then the robot's
+    ``[realistic_controller]`` settings.
     """
     if name == "scalf3" or realism != "realistic":
         return REALISM_PRESETS.get(realism, {})
@@ -348,6 +349,14 @@ def realism_preset(realism: str, name: str) -> dict:
     actuators = plant.get("actuators", {})
     wrench["sigma_friction"] = [2.0 * actuators.get("coulomb_friction", 0.0),
                                 2.0 * actuators.get("viscous_friction", 0.0)]
+    # The robot's own controller settings under realistic sensing (robot.toml, each with the
+    # case it was chosen on), over Scalf-III's scaled ones.
+    for key, value in spec.realistic_controller.items():
+        *path, last = key.split(".")
+        node = controller
+        for part in path:
+            node = node.setdefault(part, {})
+        node[last] = value
     out["controller"] = controller
     return out
 

@@ -102,9 +102,14 @@ class RobotSpec:
             preset, :func:`scalf_casadi.config.realism_preset`).
         realistic: ``[realistic]``: the ``plant.actuators`` / ``plant.sensors`` values of
             ``plant.realism = "realistic"`` (data sheets), by key.
+        realistic_controller: ``[realistic_controller]``: controller settings of
+            ``plant.realism = "realistic"`` for this robot beyond Scalf-III's scaled ones, by
+            dotted key under ``controller`` (e.g. ``"friction.swing"``), each with the case it
+            was chosen on.
         values: every ``[values]`` entry's value by key (what no URDF says).
-        sources: the source of every ``[values]`` entry and (as ``realistic.<key>``) of every
-            ``[realistic]`` entry.
+        sources: the source of every ``[values]`` entry and (as ``realistic.<key>`` /
+            ``realistic_controller.<key>``) of every ``[realistic]`` /
+            ``[realistic_controller]`` entry.
     """
 
     name: str
@@ -121,6 +126,7 @@ class RobotSpec:
     foot_radius: float | None
     actuation: str
     realistic: dict = field(compare=False, hash=False)
+    realistic_controller: dict = field(compare=False, hash=False)
     values: dict = field(compare=False, hash=False)
     sources: dict = field(compare=False, hash=False)
 
@@ -158,6 +164,7 @@ def load_robot_spec(name: str) -> RobotSpec:
     names, values = data["names"], data["values"]
     kind = data.get("actuation", {}).get("kind")
     realistic = data.get("realistic", {})
+    realistic_controller = data.get("realistic_controller", {})
     if kind not in ACTUATION_KINDS:
         raise ValueError(f"{path}: [actuation] kind must be one of {ACTUATION_KINDS}")
     limits = values.get("torque_limits")
@@ -178,9 +185,13 @@ def load_robot_spec(name: str) -> RobotSpec:
                      else None),
         actuation=kind,
         realistic={k: _value(realistic, k, path) for k in realistic},
+        realistic_controller={k: _value(realistic_controller, k, path)
+                              for k in realistic_controller},
         values={k: _value(values, k, path) for k in values},
         sources={**{k: values[k]["source"] for k in values},
-                 **{f"realistic.{k}": realistic[k]["source"] for k in realistic}},
+                 **{f"realistic.{k}": realistic[k]["source"] for k in realistic},
+                 **{f"realistic_controller.{k}": realistic_controller[k]["source"]
+                    for k in realistic_controller}},
     )
 
 

@@ -81,8 +81,8 @@ DERIVED = ("trunk_mass", "leg_mass", "total_mass", "height", "gait_frequency", "
 
 def test_robot_toml_keeps_only_what_no_urdf_says_each_with_a_source(name):
     data = tomllib.loads((config.MODEL_DIR / name / "robot.toml").read_text(encoding="utf-8"))
-    for table in ("values", "realistic"):
-        for key, entry in data[table].items():
+    for table in ("values", "realistic", "realistic_controller"):
+        for key, entry in data.get(table, {}).items():
             assert set(entry) == {"value", "source"} and entry["source"].strip(), key
             assert entry["source"].startswith(SOURCE_KINDS), (key, entry["source"])
     assert not set(DERIVED) & set(data["values"])
@@ -292,6 +292,18 @@ def test_realistic_preset_resolves_for_every_robot(name):
     assert cfg.controller.wrench.sigma_moment == pytest.approx(
         ref["wrench"]["sigma_moment"] * mu * lam)
     assert cfg.controller.estimator.attitude == "filter"
+    # The robot's own controller settings (robot.toml [realistic_controller]), each with a
+    # source; the others keep the realistic preset's value.
+    for key, value in spec.realistic_controller.items():
+        node = cfg.controller
+        for part in key.split("."):
+            node = getattr(node, part)
+        assert node == value, key
+        assert spec.sources[f"realistic_controller.{key}"], key
+    if "friction.swing" not in spec.realistic_controller:
+        assert cfg.controller.friction.swing == 0.0
+    ideal = config.config_from_dict({"robot": {"name": name}})
+    assert ideal.controller.friction.swing == 0.0  # the ideal plant has no friction to feed
     cfg = config.config_from_dict({"robot": {"name": name}, "plant": {
         "realism": "realistic", "sensors": {"torque_noise": 0.0}}})
     assert cfg.plant.sensors.torque_noise == 0.0
