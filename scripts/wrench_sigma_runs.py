@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 CHANNELS = ("t", "wrench_com", "wrench_sigma_com", "truth_com", "wrench_m", "wrench_sigma_m",
-            "truth_m_pyl", "est_m_pyl", "est_com", "wrench_event", "wrench_event_time", "stance")
+            "wrench_sigma_pyl", "truth_m_pyl", "est_m_pyl", "est_com", "wrench_event",
+            "wrench_event_time", "stance")
 TUNING_COMS = ((0.05, 0.04), (-0.06, 0.03))
 TUNING_SEEDS = (1, 2, 3)
 TUNING_DURATION_S = 10.0
@@ -68,7 +69,7 @@ def job(args: tuple[str, str, list[str], str]) -> str:
     if path.exists():
         return f"{rid}: exists"
     log = simulate(load_scenario(scenario, overrides))
-    np.savez_compressed(path, **{k: log[k] for k in CHANNELS},
+    np.savez_compressed(path, **{k: log[k] for k in CHANNELS if k in log.data},
                         fell=np.array(bool(log.meta.get("fell", False))))
     return f"{rid}: {log.n} ticks, fell {log.meta.get('fell')}"
 

@@ -33,6 +33,7 @@ from scalf_casadi.sim.metrics import (
     COM_CHANGE_M,
     MASS_SETTLE_S,
     _settled_since,
+    payload_sigma,
 )
 
 
@@ -64,7 +65,7 @@ def main() -> None:
         folder = Path(a.out) / kind
         if not folder.is_dir():
             continue
-        cfgs = {rid: (sc, ov) for rid, sc, ov in runs(kind, tuple(range(10)))}
+        cfgs = {rid: (sc, ov) for rid, sc, ov in runs(kind, tuple(range(100)))}
         # per seed: pooled counts [within 1, within 2, n] for c_x, c_y and the mass
         pooled: dict[int, np.ndarray] = defaultdict(lambda: np.zeros((3, 3)))
         per_run = []
@@ -76,7 +77,7 @@ def main() -> None:
                 data = {k: z[k] for k in z.files if k != "fell"}
             log = RunLog._from_arrays(data, {}, {})
             sc_ = log["wrench_sigma_com"]
-            sm_ = log["wrench_sigma_m"]
+            sm_ = payload_sigma(log)
             if a.model is not None:
                 kc, s_c, km, s_m = a.model
                 pc = np.maximum(sc_ ** 2 - a.floor[1] ** 2, 0.0)

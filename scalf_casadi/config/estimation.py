@@ -176,12 +176,14 @@ class WrenchConfig:
     com_limit: float = spec(0.3, "bound of abs(c_x) and abs(c_y), m", gt=0.0, le=1.0)
     sigma_floor: tuple[float, float] = spec(
         (0.5, 0.0015), "[mass kg, CoM m] systematic error added in quadrature to the reported "
-        "standard deviations only (not to the filters); the ideal plant's 0.5 kg / 1.5 mm: its "
+        "standard deviations only (not to the filters; the mass's to that of m and of the "
+        "payload m - m_base); the ideal plant's 0.5 kg / 1.5 mm: its "
         "unmodelled leg dynamics and contact (V-A ideal c_x 1.3 mm off with a white-noise "
         "sigma of 0.1 mm; the realistic preset sets its own)", length=2, ge=0.0, le=100.0)
     sigma_scale: tuple[float, float] = spec(
         (1.0, 1.0), "[mass, CoM] factor on the filters' standard deviations in the reported ones "
-        "only (not in the filters): the filters' noise levels are the raw residuals' bounds the "
+        "only (not in the filters; the mass's on those of m and of the payload m - m_base, "
+        "whose variance includes m_base's, frozen at the first load/unload): the filters' noise levels are the raw residuals' bounds the "
         "event tests need, larger than what the estimates average; 1: the filters' own (the "
         "realistic preset sets its own)", length=2, gt=0.0, le=10.0)
     torque_offset_time: float = spec(

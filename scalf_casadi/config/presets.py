@@ -47,11 +47,14 @@ REALISM_PRESETS: dict[str, dict] = {
         # The reported sigmas (sigma_scale, sigma_floor; the filters are untouched): the
         # filters' own sigmas (~4 mm with this q_com, ~0.84 kg) were 2-4 times the errors, and a
         # [2 kg, 3 mm] floor on top put every held-out sample within 1 sigma. Scaled by
-        # [0.4, 0.3] (the low-passed residuals are smaller than the raw ones the noise model
-        # bounds), with a floor only where the model names a bias the filters do not estimate:
-        # +0.15-0.25 kg of the torque-offset calibration in the mass (0.2 kg), none in the CoM.
-        # Chosen on the tuning cases (trot-in-place CoMs and the 15, 20, 60 kg payloads, seeds
-        # 1-3) for 50-90 % within 1 sigma and >= 90 % within 2; scripts/wrench_sigma_shares.py.
+        # [0.42, 0.3] (the low-passed residuals are smaller than the raw ones the noise model
+        # bounds), no floor. The payload's sigma (sigma_pyl) carries m_base's error, frozen at
+        # the first load while the mass still settles after power-on (+0.4 kg mean on the
+        # tuning payloads); the torque-offset calibration's bias of m (the 0.2 kg floor before)
+        # is common to m and m_base and drops out of the payload. The mass scale is the ratio
+        # of the payload's RMS error to the filter's sigma of m - m_base (0.42) on the tuning
+        # payloads (15, 20, 60 kg, seeds 1-10), the CoM's chosen on the trot-in-place CoMs
+        # (seeds 1-3); scripts/wrench_sigma_shares.py, docs/wrench-evaluation.md.
         # The joint friction takes part of the stance forces (control/friction.py): the MPC's
         # height reference integrates the height error (the trunk stood 2 cm low without it).
         # ... and its velocity reference integrates the velocity error (slope-up: 16 % slow).
@@ -64,7 +67,7 @@ REALISM_PRESETS: dict[str, dict] = {
                        "com": {"method": "wrench"},
                        "wrench": {"sigma_force": 190.0, "detect_mass": 5.0,
                                   "sigma_moment": 300.0, "torque_offset_time": 0.5,
-                                  "sigma_floor": [0.2, 0.0], "sigma_scale": [0.4, 0.3],
+                                  "sigma_floor": [0.0, 0.0], "sigma_scale": [0.42, 0.3],
                                   "q_com": 0.005,
                                   "sigma_friction": [20.0, 10.0], "hold_time": 0.1,
                                   "cusum_threshold": 2.0, "q_mass": 1.0}},

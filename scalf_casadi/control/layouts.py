@@ -202,7 +202,7 @@ MEMORY = Layout("controller_memory", [
 """Everything the controller remembers from one tick to the next."""
 
 ESTIMATE_WRENCH = ("m", "sigma_m", "c", "sigma_c", "p_pyl", "event", "event_time", "chi2",
-                   "innov_z")
+                   "innov_z", "sigma_pyl")
 """The wrench estimator's outputs (WRENCH_OUTPUT) in the estimate, as ``wrench_<name>``."""
 
 AUX = Layout("controller_aux", [

@@ -76,7 +76,10 @@ Events, told apart from the force innovation e = y_f - h_f m rotated to W (:mod:
   chain (:data:`REF_STAGES`) taken at least :data:`REF_MARGIN_S` before its onset. No cabin
   position is needed.
 
-Every estimate comes with its standard deviation (square roots of P).
+Every estimate comes with its standard deviation (square roots of P); the payload m - m_base
+with the std of that difference, sqrt(P_m + P_bb - 2 P_mb): m_base is a copy of m taken at the
+first load/unload, so its error then (the mass still settling after power-on) is a systematic
+error of every later payload, which P_m alone does not carry.
 """
 
 from __future__ import annotations
@@ -231,6 +234,9 @@ WRENCH_OUTPUT = Layout("wrench_output", [
     Field("innov_c", 3, "N m", "moment innovation y - H c, B"),
     Field("k_f", 2, "N m, N m s/rad", "joint friction estimate [Coulomb, viscous]"),
     Field("m_base", 1, "kg", "mass before the first load/unload (m until then), refined"),
+    Field("sigma_pyl", 1, "kg", "std of the payload m - m_base (the controller's m_pyl; "
+          "m_base's error, frozen at the first load/unload, included), scaled and floored as "
+          "sigma_m; sigma_m before the first load/unload"),
 ])
 """Per-tick outputs (logs, ESTIMATE, FMU outputs)."""
 
@@ -335,7 +341,8 @@ class WrenchEstimator:
             ones (1: the filters' own): the filters' noise levels (``sigma_force``,
             ``sigma_moment``) are the raw residuals' bounds, chosen for the event tests, while
             the low-passed residuals the estimates average are smaller; the reported sigma is
-            sqrt((scale sqrt(P))^2 + floor^2).
+            sqrt((scale sqrt(P))^2 + floor^2), P the variance of m (``sigma_m``), of the payload
+            m - m_base (``sigma_pyl``) or of c_x, c_y.
         sigma_friction: prior std of the joint friction [Coulomb N m, viscous N m s/rad]
             estimated with the mass (the friction-aware balance); 0: that term is not estimated.
         friction_velocity: velocity scale v of the Coulomb pattern tanh(dq / v), rad/s.
@@ -796,9 +803,16 @@ def build_wrench_function() -> ca.Function:
         P_b=P_b, base_age=base_age, var_e=var_e, var_z=var_z,
         var_z_age=var_z_age, ref_m=ref_m, ref_c=ref_c, ref_t=ref_t, ref_left=ref_left,
         e_hold=e_hold))
+    # The payload m - m_base: m_base is a copy of m taken at the first load/unload, so its
+    # error is frozen there (the mass still settling after power-on: the torque-offset
+    # calibration, the friction) and is part of every later payload; its variance is the
+    # filter's var(m) + var(m_base) - 2 cov(m, m_base) (P_b = [cov(m, m_base), cov(k_c,
+    # m_base), cov(k_v, m_base), var(m_base)]; zeros before the first change: the mass's own).
+    var_pyl = ca.fmax(Pm + P_b[3] - 2 * P_b[0], 0)
     out = WRENCH_OUTPUT.pack_sx(dict(
         # Reported sigmas only: the filters' (scaled to the errors' std) and the floor.
         m=m_new, sigma_m=ca.sqrt(P["sigma_scale"][0] ** 2 * Pm + P["sigma_floor"][0] ** 2),
+        sigma_pyl=ca.sqrt(P["sigma_scale"][0] ** 2 * var_pyl + P["sigma_floor"][0] ** 2),
         c=c_new, sigma_c=ca.sqrt(P["sigma_scale"][1] ** 2 * ca.vertcat(Pc_vec[0], Pc_vec[2])
                                  + P["sigma_floor"][1] ** 2),
         m_pyl=m_pyl, p_pyl=p_pyl, event=event, event_time=event_time, state=state,

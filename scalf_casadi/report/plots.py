@@ -34,7 +34,7 @@ from matplotlib.figure import Figure
 
 from scalf_casadi.conventions import LEGS
 from scalf_casadi.sim.log import RunLog
-from scalf_casadi.sim.metrics import _event_list, driving_method, wrench_payload
+from scalf_casadi.sim.metrics import _event_list, driving_method, payload_sigma, wrench_payload
 
 MAX_POINTS = 4000
 """Most samples drawn per line."""
@@ -192,7 +192,7 @@ def _estimate(fig: Figure, log: RunLog, s: _Series, method: str) -> None:
     ax.plot(s.t, s["truth_m_pyl"], "k", lw=1.2, label="truth")
     m_w = wrench_payload(log, method)[:: s.step]
     if "wrench_sigma_m" in log.data:
-        sig = s["wrench_sigma_m"]
+        sig = payload_sigma(log)[:: s.step]
         col = _EST_COLOURS["wrench"]
         ax.fill_between(s.t, m_w - BAND_SIGMAS * sig, m_w + BAND_SIGMAS * sig, color=col,
                         alpha=0.2, lw=0, label=f"wrench {band}")

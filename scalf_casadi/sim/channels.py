@@ -40,6 +40,7 @@ ESTIMATE_CHANNELS: dict[str, tuple[str, int]] = {
     "force_mass": ("force_mass", 1), "pyl_detected_at": ("detected_at", 1),
     "faults": ("faults", None), "safe_stop": ("safe_stop", 1),
     "wrench_m": ("wrench_m", 1), "wrench_sigma_m": ("wrench_sigma_m", 1),
+    "wrench_sigma_pyl": ("wrench_sigma_pyl", 1),
     "wrench_com": ("wrench_c", 2), "wrench_sigma_com": ("wrench_sigma_c", 2),
     "wrench_p_pyl": ("wrench_p_pyl", 2), "wrench_event": ("wrench_event", 1),
     "wrench_event_time": ("wrench_event_time", 1),

@@ -42,6 +42,7 @@ imu_accel_bias     (N, 3)    m/s^2   true accelerometer bias, B axes (0 with exa
 wrench_m           (N,)      kg      wrench estimator's total mass (it runs whatever
                                      controller.com.method)
 wrench_sigma_m     (N,)      kg      its standard deviation
+wrench_sigma_pyl   (N,)      kg      std of its payload m - m_base (the controller's m_pyl)
 wrench_com         (N, 2)    m       wrench estimator's CoM [c_x, c_y], B
 wrench_sigma_com   (N, 2)    m       their standard deviations
 wrench_p_pyl       (N, 2)    m       position of the last payload change, B

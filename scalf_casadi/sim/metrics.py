@@ -473,6 +473,14 @@ def impact_metrics(log: RunLog, cfg: ScenarioConfig) -> list[dict]:
     return out
 
 
+def payload_sigma(log: RunLog) -> np.ndarray:
+    """The wrench estimator's standard deviation of its payload m - m_base per tick (N,) kg:
+    ``wrench_sigma_pyl`` (the base's error included), or ``wrench_sigma_m`` in a log made
+    before it was logged (NaN there)."""
+    sig = log["wrench_sigma_pyl"] if "wrench_sigma_pyl" in log.data else None
+    return sig if sig is not None and np.any(np.isfinite(sig)) else log["wrench_sigma_m"]
+
+
 def calibration_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
     """Calibration of the wrench estimator's standard deviations (NaN with the paper's method):
     the share of the judged samples with |error| < k sigma for k = 1 and 2 (a Gaussian error
@@ -484,7 +492,8 @@ def calibration_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
       the last change of the true CoM, the paper's band), per axis; NaN if it never converged;
     * ``mass_within_1sigma``, ``mass_within_2sigma`` (``mass_calibration`` the 2 sigma one):
       samples from :data:`MASS_SETTLE_S` after the last change of the true payload mass,
-      |m_pyl_est - m_pyl_true| against sigma_m (runs with a payload only).
+      |m_pyl_est - m_pyl_true| against the payload's sigma (:func:`payload_sigma`; runs with
+      a payload only).
     """
     out = {"com_calibration": [NAN, NAN], "mass_calibration": NAN,
            "com_within_1sigma": [NAN, NAN], "com_within_2sigma": [NAN, NAN],
@@ -504,6 +513,7 @@ def calibration_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
         for k in SHARE_SIGMAS:
             out[f"com_within_{k:g}sigma"] = _floats(np.mean(err[w] < k * sig, axis=0))
     if cfg.payload.mass > 0 and "wrench_sigma_m" in log.data:
+        sig_m = payload_sigma(log)
         m_true = log["truth_m_pyl"]
         changed = np.flatnonzero(np.abs(np.diff(m_true)) > 1e-6)
         t_m = float(t[changed[-1] + 1]) if changed.size else 0.0
@@ -511,8 +521,7 @@ def calibration_metrics(log: RunLog, cfg: ScenarioConfig) -> dict:
         if np.any(w):
             e_m = np.abs(log["est_m_pyl"][w] - m_true[w])
             for k in SHARE_SIGMAS:
-                out[f"mass_within_{k:g}sigma"] = float(np.mean(e_m < k
-                                                               * log["wrench_sigma_m"][w]))
+                out[f"mass_within_{k:g}sigma"] = float(np.mean(e_m < k * sig_m[w]))
     out["com_calibration"] = out[f"com_within_{CALIBRATION_SIGMAS:g}sigma"]
     out["mass_calibration"] = out[f"mass_within_{CALIBRATION_SIGMAS:g}sigma"]
     return out
