@@ -8,9 +8,13 @@ goal: 50-90 % within 1 sigma, >= 90 % within 2). With ``--model K_C S_C K_M
 S_M`` the sigmas are rebuilt from the logged ones as a candidate reported sigma
 sqrt(K^2 P + S^2) (P the filter's variance: the logged sigma^2 minus the floor the runs were
 made with, ``--floor``), so a candidate can be judged on the tuning runs before it is built.
+The payload's errors are judged against the sigma of the payload m - m_base (``--mass-sigma
+payload``, ``wrench_sigma_pyl``) or, as before that was reported, of the mass m (``mass``).
+Runs made with ``--set controller.wrench.sigma_scale=[1.0, 1.0] --set
+controller.wrench.sigma_floor=[0.0, 0.0]`` log the filters' own sigmas (``--floor 0 0``).
 
     PYTHONPATH=$PWD python scripts/wrench_sigma_shares.py OUT [--kinds tuning,heldout-com,...]
-        [--model K_C S_C K_M S_M] [--floor 2.0 0.003]
+        [--model K_C S_C K_M S_M] [--floor 2.0 0.003] [--mass-sigma payload|mass]
 """
 
 from __future__ import annotations
@@ -60,6 +64,10 @@ def main() -> None:
     p.add_argument("--kinds", default="tuning,tuning-payload,heldout-com,heldout-payload")
     p.add_argument("--model", nargs=4, type=float, default=None)
     p.add_argument("--floor", nargs=2, type=float, default=(2.0, 0.003))
+    p.add_argument("--mass-sigma", choices=("payload", "mass"), default="payload",
+                   help="the payload's errors against the sigma of the payload m - m_base "
+                        "(wrench_sigma_pyl, m_base's error included; default) or of the mass m "
+                        "(wrench_sigma_m, the reported sigma before wrench_sigma_pyl)")
     a = p.parse_args()
     for kind in a.kinds.split(","):
         folder = Path(a.out) / kind
@@ -77,7 +85,7 @@ def main() -> None:
                 data = {k: z[k] for k in z.files if k != "fell"}
             log = RunLog._from_arrays(data, {}, {})
             sc_ = log["wrench_sigma_com"]
-            sm_ = payload_sigma(log)
+            sm_ = payload_sigma(log) if a.mass_sigma == "payload" else log["wrench_sigma_m"]
             if a.model is not None:
                 kc, s_c, km, s_m = a.model
                 pc = np.maximum(sc_ ** 2 - a.floor[1] ** 2, 0.0)
