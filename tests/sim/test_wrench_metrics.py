@@ -123,3 +123,19 @@ def test_shares_within_one_and_two_sigma(make_log):
     assert abs(m["payload"]["mass_within_1sigma"] - 0.5) < 2e-3   # judged from 2 s on
     assert abs(m["payload"]["mass_within_2sigma"] - 1.0) < 2e-3
     assert m["payload"]["mass_calibration"] == m["payload"]["mass_within_2sigma"]
+
+
+def test_payload_judged_against_the_payload_sigma(make_log):
+    """The payload m - m_base is judged against ``wrench_sigma_pyl`` (m_base's error included),
+    a log without it (NaN) against ``wrench_sigma_m``."""
+    cfg = load_scenario("payload", ['controller.com.method="wrench"', "payload.load_time=1.0",
+                                    "duration=4"])
+    log = make_log()
+    t, D = log["t"], _clean(log)
+    D["truth_m_pyl"][:] = np.where(t < 1.0, 0.0, 50.0)
+    D["est_m_pyl"][:] = np.where(t < 1.0, 0.0, 50.6)
+    D["wrench_sigma_m"][:] = 0.4                          # 0.6 kg > 0.4 kg: outside
+    D["wrench_sigma_pyl"][:] = np.nan
+    assert compute_metrics(log, cfg)["payload"]["mass_within_1sigma"] < 2e-3
+    D["wrench_sigma_pyl"][:] = 0.7                        # 0.6 kg < 0.7 kg: inside
+    assert compute_metrics(log, cfg)["payload"]["mass_within_1sigma"] > 1 - 2e-3
