@@ -225,6 +225,13 @@ class WrenchConfig:
                                  "(m_r c_z + m_pyl payload_height) / m, since on inclined ground "
                                  "c_z x F is no longer ~0 and only the CoM's projection along "
                                  "gravity is observable", ge=-1.0, le=1.0)
+    leg_balance: str = spec(
+        "full", "heavy legs in the balance (with controller.leg_dynamics only; else 'off'): "
+        "'off' one rigid body; 'com' the legs' configuration-dependent CoM as known (the "
+        "estimate is the home-stance CoM plus the legs' shift, the whole robot's CoM now); "
+        "'full' also the legs' momentum rates relative to the trunk (filtered differences) and "
+        "the whole robot's inertia (kinematics/leg_momentum.py)",
+        choices=("off", "com", "full"))
 
 
 @dataclass(frozen=True)

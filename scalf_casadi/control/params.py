@@ -8,6 +8,7 @@ from scalf_casadi.config import ControllerConfig
 from scalf_casadi.control.layouts import CTRL_PARAMS, MEMORY
 from scalf_casadi.conventions import N_LEGS
 from scalf_casadi.estimation.wrench import WRENCH_PARAMS, WRENCH_SHARED, WrenchEstimator
+from scalf_casadi.kinematics.leg_momentum import leg_momentum_function
 from scalf_casadi.kinematics.robot import RobotDescription
 from scalf_casadi.signals import SENSORS
 
@@ -89,9 +90,20 @@ def wrench_estimator(cfg: ControllerConfig, robot: RobotDescription) -> WrenchEs
              "min_support", "detect_mass", "cusum_threshold", "hold_time", "baseline_time",
              "arm_sigma", "impact_chi2", "impact_holdoff", "load_sigma_mass", "load_sigma_com",
              "com_limit", "sigma_floor", "sigma_scale", "sigma_friction", "friction_velocity")
-    return WrenchEstimator(dt=1.0 / cfg.rate_hz,
-                           inertia=tuple(float(x) for x in robot.trunk_inertia_diag),
-                           m_nominal=cfg.trunk_mass, **{n: getattr(w, n) for n in names})
+    mode = w.leg_balance if cfg.leg_dynamics else "off"
+    inertia = robot.trunk_inertia_diag
+    s_home = np.zeros(3)
+    if mode != "off":
+        q_home = robot.home_joint_angles(cfg.height)
+        s_home = np.array(leg_momentum_function(robot)(q_home, np.zeros(q_home.size))[0]).ravel()
+    if mode == "full":
+        # The whole robot's inertia about its CoM (home stance) in the moment balance.
+        inertia = np.diag(robot.composite_inertia_B(robot.home_joint_angles(cfg.height)))
+    return WrenchEstimator(dt=1.0 / cfg.rate_hz, inertia=tuple(float(x) for x in inertia),
+                           m_nominal=cfg.trunk_mass,
+                           leg_balance=(float(mode != "off"), float(mode == "full")),
+                           leg_s_home=tuple(float(x) for x in s_home),
+                           **{n: getattr(w, n) for n in names})
 
 
 def initial_memory(cfg: ControllerConfig) -> np.ndarray:

@@ -119,6 +119,11 @@ WRENCH_INPUT = Layout("wrench_input", [
     # Split switch guard (heavy legs): the event tests' guard, apart from the learning's.
     Field("event_guard", 1, "1", "1: no event test (impact, load/unload CUSUM) this tick, "
           "while the filters may still learn (a stance switch's guard); 0: tests on"),
+    # Heavy legs in the balance (kinematics/leg_momentum.py):
+    Field("leg_s", 3, "kg m", "the legs' mass moment sum m_j p_j about the trunk centre, B"),
+    Field("leg_l", 3, "kg m/s", "the legs' linear momentum relative to the trunk, B"),
+    Field("leg_k", 3, "kg m^2/s", "the legs' angular momentum about the trunk centre relative "
+          "to the trunk, B"),
 ])
 """What the estimator reads each tick."""
 
@@ -153,6 +158,11 @@ WRENCH_PARAMS = Layout("wrench_params", [
     Field("sigma_friction", 2, "N m, N m s/rad", "prior std of the joint friction [Coulomb, "
           "viscous] estimated with the mass (0: that term is not estimated)"),
     Field("friction_velocity", 1, "rad/s", "velocity scale of the Coulomb pattern tanh(dq / v)"),
+    # Heavy legs in the balance:
+    Field("leg_balance", 2, "1", "[configuration CoM, momentum rates] of the legs in the "
+          "balance: 1 on, 0 off (one rigid body)"),
+    Field("leg_s_home", 3, "kg m", "the legs' mass moment at the home stance, B (the estimated "
+          "c is the CoM at that stance; the legs' shift from it is known)"),
 ])
 """Numbers of the estimator (FMU parameters), packed by :meth:`WrenchEstimator.params_vector`."""
 
@@ -213,6 +223,13 @@ WRENCH_MEMORY = Layout("wrench_memory", [
     # Guard bridge (load latency; see BRIDGE_SIGMAS): the last tested innovation.
     Field("e_hold", 1, "N", "the load/unload test's last innovation before a stance switch's "
           "guard (the CUSUM carries it through the guard)"),
+    # Heavy legs in the balance: low-passed momenta (their differences are the filtered rates)
+    # and the low-passed products with the gyro and the forces.
+    Field("leg_l_f", 3, "kg m/s", "low-passed legs' linear momentum relative to the trunk, B"),
+    Field("leg_k_f", 3, "kg m^2/s", "low-passed legs' angular momentum relative to the trunk, B"),
+    Field("leg_wl_f", 3, "N", "low-passed 2 w x l (Coriolis force of the legs' momentum), B"),
+    Field("leg_wk_f", 3, "N m", "low-passed w x k, B"),
+    Field("leg_dcF_f", 3, "N m", "low-passed dc x sum F (moment of the legs' CoM shift), B"),
 ])
 """Everything the estimator remembers from one tick to the next."""
 
@@ -339,6 +356,9 @@ class WrenchEstimator:
         sigma_friction: prior std of the joint friction [Coulomb N m, viscous N m s/rad]
             estimated with the mass (the friction-aware balance); 0: that term is not estimated.
         friction_velocity: velocity scale v of the Coulomb pattern tanh(dq / v), rad/s.
+        leg_balance: [configuration CoM, momentum rates] of heavy legs in the balance, 1 on,
+            0 off (see the module docstring, "Heavy legs").
+        leg_s_home: the legs' mass moment sum m_j p_j at the home stance, B, kg m.
     """
 
     dt: float = 0.001
@@ -366,6 +386,8 @@ class WrenchEstimator:
     sigma_scale: tuple[float, float] = (1.0, 1.0)
     sigma_friction: tuple[float, float] = (0.0, 0.0)
     friction_velocity: float = 0.05
+    leg_balance: tuple[float, float] = (0.0, 0.0)
+    leg_s_home: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -374,9 +396,10 @@ class WrenchEstimator:
             if not all(np.isfinite(x) for x in vals):
                 raise ValueError(f"WrenchEstimator.{f.name}: not finite: {v!r}")
         if (len(self.inertia) != 3 or len(self.r_imu) != 3 or len(self.sigma_floor) != 2
-                or len(self.sigma_friction) != 2 or len(self.sigma_scale) != 2):
-            raise ValueError("WrenchEstimator: inertia and r_imu need 3 values, sigma_floor, "
-                             "sigma_scale and sigma_friction 2")
+                or len(self.sigma_friction) != 2 or len(self.sigma_scale) != 2
+                or len(self.leg_balance) != 2 or len(self.leg_s_home) != 3):
+            raise ValueError("WrenchEstimator: inertia, r_imu and leg_s_home need 3 values, "
+                             "sigma_floor, sigma_scale, sigma_friction and leg_balance 2")
         if not min(self.sigma_scale) > 0:
             raise ValueError(f"WrenchEstimator.sigma_scale: expected > 0, got "
                              f"{self.sigma_scale!r}")
@@ -492,7 +515,13 @@ def build_wrench_function() -> ca.Function:
     Iw = inertia * w
     c_prev = M["c"]
     c3 = ca.vertcat(c_prev, P["c_z"])
-    rho = c3 - P["r_imu"]
+    # Heavy legs: the whole robot's CoM is c + dc, dc the legs' shift from the home stance
+    # (known from the joint angles), and the legs' momenta relative to the trunk enter the
+    # balance (module docstring, "Heavy legs"); both 0 with leg_balance = [0, 0].
+    g_com, g_mom = P["leg_balance"][0], P["leg_balance"][1]
+    dc = g_com * (U["leg_s"] - P["leg_s_home"]) / ca.fmax(M["m"], MIN_MASS)
+    l_leg, k_leg = g_mom * U["leg_l"], g_mom * U["leg_k"]
+    rho = c3 + dc - P["r_imu"]
     h_raw = U["acc"] + _cross(w, _cross(w, rho))       # a_c - g without the dw term
     yc_raw = Mr - _cross(w, Iw) - P["c_z"] * _cross(ez, F)
     Hc_raw = ca.vertcat(_cross(ex, F), _cross(ey, F))                  # column-major 3 x 2
@@ -503,9 +532,20 @@ def build_wrench_function() -> ca.Function:
 
     ym_prev, y_m = lp("y_m", F)
     hm_prev, h_m = lp("h_m", h_raw)
+    # Heavy legs: the legs' momentum rates are filtered differences of their low-passed
+    # momenta (LP(dl/dt) = d/dt LP(l), as the gyro's dw: exact for the filtered equations), the
+    # previous tick's; the products with w and the forces are low-passed as they are.
+    l_prev, leg_l_f = lp("leg_l_f", l_leg)
+    k_prev, leg_k_f = lp("leg_k_f", k_leg)
+    wl_prev, leg_wl_f = lp("leg_wl_f", 2 * _cross(w, l_leg))
+    wk_prev, leg_wk_f = lp("leg_wk_f", _cross(w, k_leg))
+    dcF_prev, leg_dcF_f = lp("leg_dcF_f", _cross(dc, F))
+    dl = (leg_l_f - l_prev) / dt
+    dk = (leg_k_f - k_prev) / dt
+    f_leg = dl + wl_prev                         # the legs' share of sum F: 2 w x l + dl/dt
     # Force balance of the previous tick, with its angular acceleration (LP(dw x rho) =
-    # LP(dw) x rho for a constant rho): y_f = h_f m.
-    y_f = ym_prev
+    # LP(dw) x rho for a constant rho): y_f = h_f m (the ground forces less the legs' share).
+    y_f = ym_prev - f_leg
     h_f = hm_prev + _cross(dw, rho)
     yc_prev, y_c = lp("y_c", yc_raw)
     Hc_prev, H_c = lp("H_c", Hc_raw)
@@ -740,9 +780,13 @@ def build_wrench_function() -> ca.Function:
     # Corrected forces F - k_c phi_c - k_v phi_v in the moment regression (current friction).
     fr_c, fr_v = k_f[0], k_f[1]
     Hc = ca.reshape(Hc_prev, 3, 2) - fr_c * ca.horzcat(_cross(ex, phc_prev), _cross(ey, phc_prev)) \
-        - fr_v * ca.horzcat(_cross(ex, phv_prev), _cross(ey, phv_prev))
+        - fr_v * ca.horzcat(_cross(ex, phv_prev), _cross(ey, phv_prev)) \
+        - ca.horzcat(_cross(ex, f_leg), _cross(ey, f_leg))
     y = (yc_prev - fr_c * (mpc_prev - P["c_z"] * _cross(ez, phc_prev))
          - fr_v * (mpv_prev - P["c_z"] * _cross(ez, phv_prev)) - inertia * dw)
+    # Heavy legs: (c + dc) x (F - f_leg) = sum r x F - I dw - w x I w - dk/dt - w x k; the
+    # legs' shift dc x f_leg with this tick's dc (a product of two small terms).
+    y = (y - dk - wk_prev - dcF_prev + P["c_z"] * _cross(ez, f_leg) + _cross(dc, f_leg))
     R_c = P["sigma_moment"] ** 2
     HtH = Hc.T @ Hc * (wgt / R_c)
     J = ca.vertcat(ca.horzcat(d / det, -b / det), ca.horzcat(-b / det, a / det)) + HtH
@@ -795,11 +839,13 @@ def build_wrench_function() -> ca.Function:
         P_mf=P_mf, phi_c=phi_c, phi_v=phi_v, mphi_c=mphi_c, mphi_v=mphi_v, m_base=m_base,
         P_b=P_b, base_age=base_age, var_e=var_e, var_z=var_z,
         var_z_age=var_z_age, ref_m=ref_m, ref_c=ref_c, ref_t=ref_t, ref_left=ref_left,
-        e_hold=e_hold))
+        e_hold=e_hold, leg_l_f=leg_l_f, leg_k_f=leg_k_f, leg_wl_f=leg_wl_f, leg_wk_f=leg_wk_f,
+        leg_dcF_f=leg_dcF_f))
     out = WRENCH_OUTPUT.pack_sx(dict(
         # Reported sigmas only: the filters' (scaled to the errors' std) and the floor.
         m=m_new, sigma_m=ca.sqrt(P["sigma_scale"][0] ** 2 * Pm + P["sigma_floor"][0] ** 2),
-        c=c_new, sigma_c=ca.sqrt(P["sigma_scale"][1] ** 2 * ca.vertcat(Pc_vec[0], Pc_vec[2])
+        # The whole robot's CoM now: the estimate (home stance) plus the legs' known shift.
+        c=c_new + dc[0:2], sigma_c=ca.sqrt(P["sigma_scale"][1] ** 2 * ca.vertcat(Pc_vec[0], Pc_vec[2])
                                  + P["sigma_floor"][1] ** 2),
         m_pyl=m_pyl, p_pyl=p_pyl, event=event, event_time=event_time, state=state,
         innov_z=e_z, chi2=chi2, innov_c=innov_c, k_f=k_f_new, m_base=m_base))
@@ -811,7 +857,7 @@ def build_wrench_function() -> ca.Function:
 
 WRENCH_SHARED = {"dt": "dt", "m_nominal": "trunk_mass"}
 """Estimator parameters that are controller parameters already (name -> controller parameter)."""
-WRENCH_LATE = ("sigma_friction", "friction_velocity")
+WRENCH_LATE = ("sigma_friction", "friction_velocity", "leg_balance", "leg_s_home")
 """Estimator parameters added later: their block is at the end of the controller parameters."""
 
 WRENCH_CTRL_PARAMS = Layout("wrench_ctrl_params", [
@@ -849,6 +895,9 @@ WRENCH_STAGE_INPUTS = Layout("wrench_stage_inputs", [
           "offset-corrected torques, B"),
     Field("legs.F_coulomb", 3 * N_LEGS, "N / (N m)", "eq. 20 of tanh(dq / friction_velocity), B"),
     Field("legs.F_viscous", 3 * N_LEGS, "N / (N m s/rad)", "eq. 20 of dq, B"),
+    Field("legs.s_B", 3, "kg m", "the legs' mass moment about the trunk centre, B"),
+    Field("legs.l_B", 3, "kg m/s", "the legs' linear momentum relative to the trunk, B"),
+    Field("legs.k_B", 3, "kg m^2/s", "the legs' angular momentum relative to the trunk, B"),
 ])
 """What the estimator's stage reads from the earlier stages of the tick."""
 
@@ -886,7 +935,8 @@ def _wrench_body(M, s, P):
     inputs = WRENCH_INPUT.pack_sx(dict(t=t, stance=stance_w, f_W=f_W, r_W=r_W, acc=S["acc"],
                                        gyro=s["trunk.w_B"], R_WB=ca.reshape(R_WB.T, 9, 1),
                                        phi_c_W=phi_c_W, phi_v_W=phi_v_W,
-                                       event_guard=guard))
+                                       event_guard=guard, leg_s=s["legs.s_B"],
+                                       leg_l=s["legs.l_B"], leg_k=s["legs.k_B"]))
     # Slopes: c_z of trunk + identified payload, the payload at payload_height (last tick's
     # masses). On inclined ground c_z x F is not ~0 and c_z unobservable (one gravity
     # direction): a c_z error dz biases c_x by dz tan(slope) (0.56 cm for V-E's 60 kg, 0.125 m

@@ -19,6 +19,7 @@ from scalf_casadi.conventions import N_JOINTS, N_LEGS
 from scalf_casadi.estimation.torque_offset import torque_offset_step
 from scalf_casadi.kinematics.leg import contact_point_forces_from_torques
 from scalf_casadi.kinematics.leg_dynamics import leg_dynamics_function
+from scalf_casadi.kinematics.leg_momentum import leg_momentum_function
 from scalf_casadi.kinematics.robot import RobotDescription
 from scalf_casadi.layout import Field, Layout
 from scalf_casadi.signals import SENSORS
@@ -31,11 +32,17 @@ OUTPUTS = Layout("legs_output", [
     Field("F_corr", 3 * N_LEGS, "N", "the same of the offset-corrected torques, B"),
     Field("F_coulomb", 3 * N_LEGS, "N / (N m)", "eq. 20 of tanh(dq / friction_velocity), B"),
     Field("F_viscous", 3 * N_LEGS, "N / (N m s/rad)", "eq. 20 of dq, B"),
+    Field("s_B", 3, "kg m", "the legs' mass moment sum m_j p_j about the trunk centre, B "
+          "(kinematics/leg_momentum.py)"),
+    Field("l_B", 3, "kg m/s", "the legs' linear momentum relative to the trunk, B"),
+    Field("k_B", 3, "kg m^2/s", "the legs' angular momentum about the trunk centre relative "
+          "to the trunk, B"),
 ])
 
 
 def stage(robot: RobotDescription) -> Stage:
     leg_dynamics = leg_dynamics_function(robot)
+    leg_momentum = leg_momentum_function(robot)
     contact_point_forces = contact_point_forces_from_torques(robot)
 
     def body(M, s, P):
@@ -53,14 +60,21 @@ def stage(robot: RobotDescription) -> Stage:
         def forces(tau):
             return contact_point_forces(S["q"], tau, d_B)
 
-        # The torque-sensor offset is subtracted for the wrench estimator only.
-        tau_corr, tau_model, tau_offset = torque_offset_step(
-            tau_net, M["tau_cmd"], M["tau_model"], M["tau_offset"], P["dt"], P["actuator_lag"],
+        # The torque-sensor offset is subtracted for the wrench estimator only. The calibration
+        # compares the sensor with the command (which carries tau_leg as feed-forward), so it
+        # reads the measured torques themselves: on tau - tau_leg it learnt -tau_leg as an
+        # "offset" and put the legs' weight back into eq. 20 (heavy legs: the wrench c_x 0.7-1.2
+        # cm off under the realistic plant, models/scalf3/README.md "Prototype variant").
+        _, tau_model, tau_offset = torque_offset_step(
+            S["tau"], M["tau_cmd"], M["tau_model"], M["tau_offset"], P["dt"], P["actuator_lag"],
             P["torque_offset_time"], M["t"] < 0.5 * P["dt"])
+        tau_corr = tau_net - tau_offset
+        # The legs' mass moment and momenta for the wrench balance (heavy legs).
+        s_B, l_B, k_B = leg_momentum(S["q"], dq)
         return (dict(tau_model=tau_model, tau_offset=tau_offset),
                 dict(tau_leg=tau_leg, F_B=forces(tau_net), F_corr=forces(tau_corr),
                      F_coulomb=forces(ca.tanh(dq / P["wrench_friction_velocity"])),
-                     F_viscous=forces(dq)))
+                     F_viscous=forces(dq), s_B=s_B, l_B=l_B, k_B=k_B))
 
     return Stage(
         "legs", "legs' own dynamics, torque-sensor offset, ground forces from the torques",
