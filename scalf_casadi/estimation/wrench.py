@@ -20,6 +20,22 @@ the legs' own dynamics removed), all in B axes (c is constant in B):
   it out too). The estimated part is linear: y = H [c_x, c_y] with
   y = sum r_i x F_i - I dw - w x I w - c_z e_z x F,  H = [e_x x F, e_y x F]  (3 x 2).
 
+Heavy legs (``leg_balance``, on with ``controller.leg_dynamics``; kinematics/leg_momentum.py).
+The robot is not one rigid body when its legs weigh: with s(q) = sum_j m_j p_j the legs' mass
+moment, l and k their linear and angular momentum relative to the trunk (about O, B axes) and
+dc = (s(q) - s(q_home)) / m the legs' shift of the CoM from the home stance, the whole robot's
+balance is exact with
+
+* force:  sum F - f_leg = m h (rho = c + dc - r_imu),  f_leg = 2 w x l + dl/dt;
+* moment: sum r x F - I dw - w x I w - dk/dt - w x k - dc x (sum F - f_leg)
+  = c x (sum F - f_leg), I the whole robot's inertia about its CoM (home stance);
+
+c (estimated) is the CoM at the home stance, a constant in B, and the reported CoM is c + dc,
+the whole robot's CoM now (what ``Scalf3Plant.true_robot_com_B`` is). dl/dt and dk/dt are
+filtered differences of the low-passed momenta (like dw/dt below: exact for the filtered
+equations); dc x f_leg takes this tick's dc (a product of two small terms). Left out: the rate
+of the configuration-dependent inertia (dI_O/dt w, both factors small).
+
 Filtering. dw/dt is a filtered difference of the gyro. The same first-order low-pass
 (x_f <- x_f + alpha (x - x_f), alpha = dt / (tau + dt)) is applied to every term of both
 regressions, so that for constant m and c the filtered equations hold exactly
@@ -236,7 +252,9 @@ WRENCH_MEMORY = Layout("wrench_memory", [
 WRENCH_OUTPUT = Layout("wrench_output", [
     Field("m", 1, "kg", "total supported mass estimate (robot + payloads)"),
     Field("sigma_m", 1, "kg", "std of the mass"),
-    Field("c", 2, "m", "CoM estimate [c_x, c_y] relative to the trunk centre, B"),
+    Field("c", 2, "m", "CoM estimate [c_x, c_y] relative to the trunk centre, B (heavy legs "
+          "in the balance: the whole robot's now, the home-stance estimate plus the legs' "
+          "shift)"),
     Field("sigma_c", 2, "m", "std of c_x, c_y"),
     Field("m_pyl", 1, "kg", "last payload change m - m_old (< 0 unload; 0 before any)"),
     Field("p_pyl", 2, "m", "position of the last payload change (m c - m_old c_old) / m_pyl, B"),

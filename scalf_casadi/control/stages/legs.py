@@ -6,7 +6,8 @@ measured torques before eq. 20 (F = -J_c^-T (tau - tau_leg), at the contact poin
 radius along the estimated ground normal below each sphere centre: at the centre a 15 deg
 slope's tangential forces read as +1.7 % of vertical support). Joint and trunk angular
 accelerations are neglected in the feed-forward (measured: models/scalf3/README.md,
-"Prototype variant"); the sensing adds M(q) ddq (``leg_acceleration``).
+"Prototype variant"); the sensing adds M(q) ddq (``leg_acceleration``). The legs' mass moment
+and momenta relative to the trunk (kinematics/leg_momentum.py) go to the wrench balance.
 """
 
 from __future__ import annotations
