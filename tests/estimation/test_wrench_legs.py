@@ -12,6 +12,7 @@ momentum rates and CoM shift leave a visible error.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from scalf_casadi.estimation.wrench import (WRENCH_INPUT, WRENCH_OUTPUT, WrenchEstimator,
                                             build_wrench_function)
@@ -92,3 +93,21 @@ def test_statics_only_sees_the_shift_but_not_the_momentum():
     err_com = np.abs(c_com[late] - truth[late]).max(axis=0)
     err_full = np.abs(c_full[late] - truth[late]).max(axis=0)
     assert err_full[0] < err_com[0]
+
+
+@pytest.mark.slow
+def test_prototype_realistic_wrench_com_in_the_band():
+    """Closed loop, the prototype (15 kg legs) under the realistic plant, Sec. V-A's CoM: the
+    wrench estimate is within 0.5 cm of the whole robot's CoM per axis over the last 2 s and in
+    the band by 1.5 s (measured with 20 s runs, seeds 0-4: [0.03-0.05, 0.05-0.06] cm, in the band
+    from 0.35-0.99 s; 0.73-0.78 cm off in x before, models/scalf3/README.md)."""
+    from scalf_casadi.config import load_scenario
+    from scalf_casadi.sim.loop import simulate
+    from scalf_casadi.sim.metrics import compute_metrics
+
+    cfg = load_scenario("com-offset", ['robot.variant="prototype"', 'plant.realism="realistic"',
+                                       'controller.com.method="wrench"', "duration=5"])
+    log = simulate(cfg)
+    com = compute_metrics(log, cfg)["com"]
+    assert np.all(np.asarray(com["error_cm"]) < 0.5), com["error_cm"]
+    assert com["convergence_time_s"] <= 1.5, com["convergence_time_s"]
