@@ -14,8 +14,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scalf_casadi.estimation.wrench import (WRENCH_INPUT, WRENCH_OUTPUT, WrenchEstimator,
-                                            build_wrench_function)
+from scalf_casadi.estimation.wrench import (
+    WRENCH_INPUT,
+    WRENCH_OUTPUT,
+    WrenchEstimator,
+    build_wrench_function,
+)
 
 DT = 1e-3
 G = 9.81
