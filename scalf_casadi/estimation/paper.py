@@ -251,7 +251,10 @@ def _paper_body(M, s, P):
         com_n=cx.n_sum, m_r=m_r, m_r_sum=m_r_sum, m_r_count=m_r_count, fz_sum=fz_sum,
         fz_count=fz_count, force_mass=force_mass,
         force_ref=ca.if_else(finish, force_mass, force_ref),
-        detections=ca.if_else(detect, 0, detections), pyl_state=new_state,
+        # The count restarts with a new reference too (an identification's end): the
+        # half-cycles counted against the old one would make a single half-cycle beyond the
+        # new reference a detection, where eq. 23's rule asks for two in a row.
+        detections=ca.if_else(ca.logic_or(detect, finish), 0, detections), pyl_state=new_state,
         pyl_sign=ca.if_else(detect, ca.sign(change), M["pyl_sign"]), pyl_timer=timer,
         c_old=ca.if_else(detect, c_old, M["c_old"]), s_ab=s_ab, s_aa=s_aa, s_n=s_n,
         c_hist=ca.if_else(touchdown, ca.vertcat(c_xy, M["c_hist"][0:4]), M["c_hist"]),
