@@ -228,7 +228,8 @@ class WrenchConfig:
                                  "c_z x F is no longer ~0 and only the CoM's projection along "
                                  "gravity is observable", ge=-1.0, le=1.0)
     leg_balance: str = spec(
-        "full", "heavy legs in the balance (with controller.leg_dynamics only; else 'off'): "
+        "com", "heavy legs in the balance (with controller.leg_dynamics only; else 'off'; "
+        "robot.variant = 'prototype' sets 'full'): "
         "'off' one rigid body; 'com' the legs' configuration-dependent CoM as known (the "
         "estimate is the home-stance CoM plus the legs' shift, the whole robot's CoM now); "
         "'full' also the legs' momentum rates relative to the trunk (filtered differences) and "

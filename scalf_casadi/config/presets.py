@@ -102,7 +102,13 @@ VARIANT_PRESETS: dict[str, dict] = {
         "plant": {"scene": "scalf3/scene_prototype.xml", "trunk_mass": 275.0},
         # The single-rigid-body MPC carries what the feet carry: trunk 275 + legs 4 x 15 kg.
         # ... and turns with the legs' inertia too (diag(18.4, 72.1, 76.8) kg m^2 at home).
-        "controller": {"trunk_mass": 335.0, "leg_dynamics": True, "body_inertia": "robot"},
+        # The wrench estimator balances the legs' momenta too ("full": in the paper's band
+        # 0.35 s after the start instead of 1.29 s with "com", the realistic com-offset, seed 0;
+        # models/scalf3/README.md). Not the default: on the URDF robots' payload case "full"
+        # read the payload worse (ANYmal C 1.7 -> 16.8 %, A1 2.0 -> 5.6 %, Laikago 0.8 -> 3.9 %,
+        # ideal; docs/robots.md), not explained yet.
+        "controller": {"trunk_mass": 335.0, "leg_dynamics": True, "body_inertia": "robot",
+                       "wrench": {"leg_balance": "full"}},
     },
 }
 """What ``robot.variant`` fills in (explicit keys win), like :data:`REALISM_PRESETS`."""
