@@ -7,9 +7,8 @@ and pitch rms < 1 deg; forward speed and yaw rate within 15 %; the CoM (the whol
 included) found within 1 cm, or 1 % of the trunk length below 1 m; a payload of 20 % of the mass
 identified within 5 %.
 
-Known misses are marked ``xfail`` (strict) with their measured figures: the wrench estimator's
-CoM is biased while trotting on robots whose legs are half their mass (B1, Go2: exact
-while standing, see docs/robots.md), the open issue the prototype variant shows too.
+Known misses would be marked ``xfail`` (strict) with their measured figures; none today (the
+legs' configuration in the wrench balance and the torque-offset calibration's fix: docs/robots.md).
 """
 
 from __future__ import annotations
