@@ -163,6 +163,15 @@ class WrenchConfig:
     baseline_time: float = spec(1.0, "time constant of the per-stance-pattern mean of the "
                                 "vertical innovation the load test subtracts, s", gt=0.0,
                                 le=100.0)
+    small_mass: float = spec(0.0, "small-step test (the payload floor): smallest payload step "
+                             "it detects, kg: a second CUSUM, drift half of it times g, on the "
+                             "vertical innovation against a slow reference of the mass (the fast "
+                             "test's innovation decays as the filter learns a small step); 0: "
+                             "off", ge=0.0, le=1000.0)
+    small_threshold: float = spec(3.0, "small-step test: CUSUM alarm, excess vertical impulse "
+                                  "beyond its drift, N s", gt=0.0, le=1e4)
+    small_hold: float = spec(0.3, "small-step test: a suspicion it raises is confirmed after "
+                             "this, s", gt=0.0, le=10.0)
     arm_sigma: float = spec(2.0, "the load/unload test runs only while sigma_m is below this, "
                             "kg", gt=0.0, le=1000.0)
     impact_chi2: float = spec(400.0, "impact alarm: chi-square (2 dof) of the horizontal force "

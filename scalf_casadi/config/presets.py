@@ -52,6 +52,11 @@ REALISM_PRESETS: dict[str, dict] = {
         # +0.15-0.25 kg of the torque-offset calibration in the mass (0.2 kg), none in the CoM.
         # Chosen on the tuning cases (trot-in-place CoMs and the 15, 20, 60 kg payloads, seeds
         # 1-3) for 50-90 % within 1 sigma and >= 90 % within 2; scripts/wrench_sigma_shares.py.
+        # The small-step test (small_mass 3 kg, small_threshold 3 N s, small_hold 0.3 s): a
+        # second CUSUM against a slow mass reference finds payloads of 3-5 kg that the fast test
+        # (detect_mass 5 kg) missed; chosen on the tune-small positions, seeds 0-2
+        # (scripts/wrench_floor.py), checked on the 10-minute moving-load trot and the 100 kg
+        # pushes (docs/wrench-evaluation.md, "The payload floor").
         # The joint friction takes part of the stance forces (control/friction.py): the MPC's
         # height reference integrates the height error (the trunk stood 2 cm low without it).
         # ... and its velocity reference integrates the velocity error (slope-up: 16 % slow).
@@ -67,7 +72,9 @@ REALISM_PRESETS: dict[str, dict] = {
                                   "sigma_floor": [0.2, 0.0], "sigma_scale": [0.4, 0.3],
                                   "q_com": 0.005,
                                   "sigma_friction": [20.0, 10.0], "hold_time": 0.1,
-                                  "cusum_threshold": 2.0, "q_mass": 1.0}},
+                                  "cusum_threshold": 2.0, "q_mass": 1.0,
+                                  "small_mass": 3.0, "small_threshold": 3.0,
+                                  "small_hold": 0.3}},
     },
 }
 """What ``plant.realism`` fills in for Scalf-III: nested tables of defaults, under the keys a

@@ -88,7 +88,8 @@ def wrench_estimator(cfg: ControllerConfig, robot: RobotDescription) -> WrenchEs
     names = ("c_z", "r_imu", "filter_tau", "sigma_force", "sigma_moment", "q_mass", "q_com",
              "min_support", "detect_mass", "cusum_threshold", "hold_time", "baseline_time",
              "arm_sigma", "impact_chi2", "impact_holdoff", "load_sigma_mass", "load_sigma_com",
-             "com_limit", "sigma_floor", "sigma_scale", "sigma_friction", "friction_velocity")
+             "com_limit", "sigma_floor", "sigma_scale", "sigma_friction", "friction_velocity",
+             "small_mass", "small_threshold", "small_hold")
     return WrenchEstimator(dt=1.0 / cfg.rate_hz,
                            inertia=tuple(float(x) for x in robot.trunk_inertia_diag),
                            m_nominal=cfg.trunk_mass, **{n: getattr(w, n) for n in names})

@@ -153,6 +153,12 @@ WRENCH_PARAMS = Layout("wrench_params", [
     Field("sigma_friction", 2, "N m, N m s/rad", "prior std of the joint friction [Coulomb, "
           "viscous] estimated with the mass (0: that term is not estimated)"),
     Field("friction_velocity", 1, "rad/s", "velocity scale of the Coulomb pattern tanh(dq / v)"),
+    # Small-step test (the payload floor):
+    Field("small_mass", 1, "kg", "smallest payload step the small-step test detects (its CUSUM "
+          "drift = half of it; 0: off)"),
+    Field("small_threshold", 1, "N s", "small-step CUSUM alarm: excess vertical impulse beyond "
+          "its drift"),
+    Field("small_hold", 1, "s", "a small-step suspicion is confirmed after this"),
 ])
 """Numbers of the estimator (FMU parameters), packed by :meth:`WrenchEstimator.params_vector`."""
 
@@ -213,6 +219,15 @@ WRENCH_MEMORY = Layout("wrench_memory", [
     # Guard bridge (load latency; see BRIDGE_SIGMAS): the last tested innovation.
     Field("e_hold", 1, "N", "the load/unload test's last innovation before a stance switch's "
           "guard (the CUSUM carries it through the guard)"),
+    # Small-step test (payload floor; see SMALL_REF_TIME_S):
+    Field("m_slow", 1, "kg", "slow reference of the mass estimate (time constant "
+          "SMALL_REF_TIME_S; follows m while the test is not armed)"),
+    Field("cusum_small", 2, "N s", "small-step CUSUM sums [up, down] of the vertical innovation "
+          "against m_slow"),
+    Field("snap_small", 6, "kg, m", "[m, c_x, c_y] when each small-step sum last left 0 "
+          "[up; down]"),
+    Field("t_zero_small", 2, "s", "time each small-step sum last left 0 [up, down]"),
+    Field("suspect_small", 1, "", "1: the current suspicion was raised by the small-step test"),
 ])
 """Everything the estimator remembers from one tick to the next."""
 
@@ -280,6 +295,15 @@ PERSIST_SIGMAS = 0.5
 this many running stds of the tested innovation (V-D at 0.2 m/s, seed 0, cusum_threshold 1.5 N s:
 a +35 N swell in one stance, 23 N std, read as a load at 16.6 s; realistic: ~11 N, so a step of
 detect_mass 5 kg, 49 N, still passes)."""
+SMALL_REF_TIME_S = 3.0
+"""Small-step test: time constant of the slow mass reference m_slow, s (long against the test's
+detection time, ~0.5 s, so that a step keeps its level; short against the estimate's creep,
+~0.1 kg/s under realistic sensing, ~3 N of lag)."""
+SMALL_DRIFT_SIGMAS = 0.5
+"""Small-step test: its drift is at least this many running stds of the tested innovation."""
+SMALL_PERSIST_SIGMAS = 0.25
+"""A small-step suspicion is confirmed only if the mean over the second half of its hold exceeds
+its drift by this many running stds of the tested innovation."""
 MIN_PAYLOAD = 1.0
 """|m_pyl| below this reports no payload position, kg."""
 REF_STAGES = 6
@@ -339,6 +363,9 @@ class WrenchEstimator:
         sigma_friction: prior std of the joint friction [Coulomb N m, viscous N m s/rad]
             estimated with the mass (the friction-aware balance); 0: that term is not estimated.
         friction_velocity: velocity scale v of the Coulomb pattern tanh(dq / v), rad/s.
+        small_mass: smallest payload step of the small-step test, kg (drift 0.5 small_mass g
+            against the slow mass reference; 0: the test is off).
+        small_threshold: its CUSUM alarm level, N s. small_hold: its confirmation time, s.
     """
 
     dt: float = 0.001
@@ -366,6 +393,9 @@ class WrenchEstimator:
     sigma_scale: tuple[float, float] = (1.0, 1.0)
     sigma_friction: tuple[float, float] = (0.0, 0.0)
     friction_velocity: float = 0.05
+    small_mass: float = 0.0
+    small_threshold: float = 3.0
+    small_hold: float = 0.3
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -386,7 +416,7 @@ class WrenchEstimator:
                                  f"{getattr(self, name)!r}")
         positive = ("dt", "filter_tau", "m_nominal", "sigma_force", "sigma_moment", "detect_mass",
                     "cusum_threshold", "hold_time", "baseline_time", "arm_sigma", "impact_chi2",
-                    "com_limit", "friction_velocity")
+                    "com_limit", "friction_velocity", "small_threshold", "small_hold")
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ValueError(f"WrenchEstimator.{name}: expected > 0, got "
@@ -394,7 +424,7 @@ class WrenchEstimator:
         if min(self.inertia) <= 0:
             raise ValueError(f"WrenchEstimator.inertia: expected > 0, got {self.inertia!r}")
         nonneg = ("q_mass", "q_com", "min_support", "impact_holdoff", "load_sigma_mass",
-                  "load_sigma_com")
+                  "load_sigma_com", "small_mass")
         for name in nonneg:
             if not getattr(self, name) >= 0:
                 raise ValueError(f"WrenchEstimator.{name}: expected >= 0, got "
@@ -415,7 +445,7 @@ class WrenchEstimator:
         """
         return WRENCH_MEMORY.pack(dict(
             m=mass, P_m=sigma_mass ** 2, c=com, P_c=[sigma_com ** 2, 0.0, sigma_com ** 2],
-            m_old=mass, c_old=com, t_events=[-1.0, -1.0, -1.0],
+            m_old=mass, c_old=com, t_events=[-1.0, -1.0, -1.0], m_slow=mass,
             ref_m=[mass] * REF_STAGES, ref_c=list(com) * REF_STAGES, ref_t=[1e9] * REF_STAGES),
             default=0.0)
 
@@ -580,15 +610,20 @@ def build_wrench_function() -> ca.Function:
     ready_time = ca.if_else(had_change, REBASE_READY_S, BASELINE_READY * P["baseline_time"])
     ready = ca.dot(pattern, M["base_age"]) >= ready_time
     armed = ca.logic_and(sigma_ok, ready)
+    # The fast test also runs through a small-step suspicion (the estimates are frozen then, so
+    # a larger step shows in full): its alarm takes the suspicion over (``upgrade``, below).
+    free = ca.fabs(suspect_prev) < 0.5
+    was_small = ca.logic_and(M["suspect_small"] > 0.5, 1 - free)
+    free_fast = ca.logic_or(free, was_small)
     cusum_on = ca.logic_and(ca.logic_and(gate_t, armed),
-                            ca.logic_and(1 - in_impact, ca.fabs(suspect_prev) < 0.5))
+                            ca.logic_and(1 - in_impact, free_fast))
     s_up, s_dn = cusum_step(M["cusum"][0], M["cusum"][1], e_test, drift, dt, cusum_on)
     # While the gate is shut (a stance switch's guard, no support) the sums hold: a step that
     # starts before a switch keeps what it accumulated (before: reset every 0.33 s). Not
     # ``armed``: the guard zeroes the stance weights, hence the pattern and its readiness (the
     # sums were reset at every guard).
     pause = ca.logic_and(ca.logic_and(1 - gate_t, sigma_ok),
-                         ca.logic_and(1 - in_impact, ca.fabs(suspect_prev) < 0.5))
+                         ca.logic_and(1 - in_impact, free_fast))
     s_up = ca.if_else(pause, M["cusum"][0], s_up)
     s_dn = ca.if_else(pause, M["cusum"][1], s_dn)
     # Guard bridge: through a stance switch's event guard (feet supported) the CUSUM carries on
@@ -615,29 +650,71 @@ def build_wrench_function() -> ca.Function:
     tz_dn = ca.if_else(s_dn <= 0, t, M["t_zero"][1])
     alarm_up = s_up > threshold
     alarm_dn = ca.logic_and(s_dn > threshold, 1 - alarm_up)
-    start = ca.logic_or(alarm_up, alarm_dn)
+    start_fast = ca.logic_or(alarm_up, alarm_dn)
+
+    # Small-step test (the payload floor): a second CUSUM with a smaller drift on the vertical
+    # innovation against a slow reference of the mass, e_test + |h_f| (m - m_slow). The fast
+    # test's innovation decays as the mass filter (memory ~0.6 s) and the pattern baselines
+    # learn the step: a 3 kg step (29 N) fell below the 24.5 N drift before the sums reached
+    # the threshold. Against m_slow (SMALL_REF_TIME_S) the step holds its level for the slower
+    # test; a larger threshold and hold keep the stance-to-stance wander of the innovation
+    # (+-10 N per stance under realistic sensing) from reading as loads. The fast test keeps
+    # priority: a step it sees raises its suspicion first.
+    small_on = P["small_mass"] > 0
+    m_slow_prev = ca.if_else(first, m_prev, M["m_slow"])
+    e_slow = e_test + h_norm * (m_prev - m_slow_prev)
+    drift_s0 = 0.5 * P["small_mass"] * GRAVITY
+    noise_s = ca.fmax(1, SMALL_DRIFT_SIGMAS * ca.sqrt(var_z_prev) / ca.fmax(drift_s0, 1e-6))
+    drift_s = drift_s0 * noise_s
+    threshold_s = P["small_threshold"] * noise_s
+    cs_up, cs_dn = cusum_step(M["cusum_small"][0], M["cusum_small"][1], e_slow, drift_s, dt,
+                              ca.logic_and(ca.logic_and(cusum_on, free), small_on))
+    pause_s = ca.logic_and(ca.logic_and(pause, free), small_on)
+    cs_up = ca.if_else(pause_s, M["cusum_small"][0], cs_up)
+    cs_dn = ca.if_else(pause_s, M["cusum_small"][1], cs_dn)
+    snap_up_s = ca.if_else(cs_up <= 0, here, M["snap_small"][0:3])
+    snap_dn_s = ca.if_else(cs_dn <= 0, here, M["snap_small"][3:6])
+    tz_up_s = ca.if_else(cs_up <= 0, t, M["t_zero_small"][0])
+    tz_dn_s = ca.if_else(cs_dn <= 0, t, M["t_zero_small"][1])
+    upgrade = ca.logic_and(start_fast, was_small)
+    alarm_up_s = ca.logic_and(ca.logic_and(cs_up > threshold_s, small_on), 1 - start_fast)
+    alarm_dn_s = ca.logic_and(ca.logic_and(cs_dn > threshold_s, small_on),
+                              1 - ca.logic_or(start_fast, alarm_up_s))
+    start_small = ca.logic_or(alarm_up_s, alarm_dn_s)
+    alarm_up = ca.logic_or(alarm_up, alarm_up_s)
+    alarm_dn = ca.logic_or(alarm_dn, alarm_dn_s)
+    start = ca.logic_or(start_fast, start_small)
 
     suspecting = ca.fabs(suspect_prev) > 0.5
+    # A small-step suspicion holds small_hold, on e_slow, with the small test's drift.
+    hold = ca.if_else(was_small, P["small_hold"], P["hold_time"])
+    e_hold_test = ca.if_else(was_small, e_slow, e_test)
     s_time = ca.if_else(suspecting, M["suspect_time"] + dt, 0)
-    late = ca.logic_and(suspecting, s_time >= 0.5 * P["hold_time"])
+    late = ca.logic_and(suspecting, s_time >= 0.5 * hold)
     early = ca.logic_and(suspecting, 1 - late)
     # Only samples the gate lets through count (a stance switch's guard carries the switch
     # transient, +-500 N: it made a 100 kg load look like a decaying transient).
-    early_sum = M["early_sum"] + early * gate_t * e_test
+    early_sum = M["early_sum"] + early * gate_t * e_hold_test
     early_n = M["early_n"] + early * gate_t
-    late_sum = M["late_sum"] + late * gate_t * e_test
+    late_sum = M["late_sum"] + late * gate_t * e_hold_test
     late_n = M["late_n"] + late * gate_t
-    decide = ca.logic_and(suspecting, ca.logic_or(
-        ca.logic_and(s_time >= P["hold_time"], late_n >= MIN_LATE_SAMPLES),
-        s_time >= MAX_HOLD_FACTOR * P["hold_time"]))
+    decide = ca.logic_and(ca.logic_and(suspecting, 1 - upgrade), ca.logic_or(
+        ca.logic_and(s_time >= hold, late_n >= MIN_LATE_SAMPLES),
+        s_time >= MAX_HOLD_FACTOR * hold))
     late_mean = suspect_prev * late_sum / ca.fmax(late_n, 1)
     early_mean = suspect_prev * early_sum / ca.fmax(early_n, 1)
     # A step (or a ramped load) holds its level; a transient decays: the second half of the
     # hold must stay beyond the drift and above half the first half.
     # ... by PERSIST_SIGMAS running stds of e_test (a within-stance swell of the moving-load
     # trot, ~35 N for 0.15 s, is not a load).
-    persists = ca.logic_and(late_mean > drift + PERSIST_SIGMAS * ca.sqrt(var_z_prev),
-                            late_mean > 0.5 * early_mean)
+    level = ca.if_else(was_small, drift_s + SMALL_PERSIST_SIGMAS * ca.sqrt(var_z_prev),
+                       drift + PERSIST_SIGMAS * ca.sqrt(var_z_prev))
+    # A small-step suspicion is decided on the mean over its whole hold (a small step is no
+    # impact to tell from a decay, and one half of the hold is a single stance, whose own
+    # +-10 N wander is a third of a 3 kg step).
+    hold_mean = suspect_prev * (late_sum + early_sum) / ca.fmax(late_n + early_n, 1)
+    persists = ca.if_else(was_small, hold_mean > level,
+                          ca.logic_and(late_mean > level, late_mean > 0.5 * early_mean))
     confirm = ca.logic_and(ca.logic_and(decide, persists), 1 - in_impact)
     dropped_by_impact = ca.logic_and(suspecting, in_impact)
     cancel = ca.logic_or(ca.logic_and(decide, 1 - persists), dropped_by_impact)
@@ -651,15 +728,27 @@ def build_wrench_function() -> ca.Function:
     late_n = ca.if_else(keep_suspect, ca.if_else(start, 0, late_n), 0)
     early_sum = ca.if_else(keep_suspect, ca.if_else(start, 0, early_sum), 0)
     early_n = ca.if_else(keep_suspect, ca.if_else(start, 0, early_n), 0)
-    s_time = ca.if_else(keep_suspect, s_time, 0)
+    s_time = ca.if_else(ca.logic_and(keep_suspect, 1 - start), s_time, 0)
+    suspect_small = ca.if_else(start, start_small, ca.if_else(keep_suspect, was_small, 0))
+    # A fast alarm that takes over a small-step suspicion of the same sign keeps its onset (and
+    # the estimates, frozen since then at the values of that onset).
+    same_sign = ca.logic_and(upgrade, suspect_prev * ca.if_else(alarm_up, 1, -1) > 0)
+    onset = ca.if_else(start_small, ca.if_else(alarm_up_s, tz_up_s, tz_dn_s),
+                       ca.if_else(same_sign, M["suspect_onset"], onset))
     reset = ca.logic_or(ca.logic_or(start, confirm), cancel)
-    s_up = ca.if_else(reset, 0, s_up)
-    s_dn = ca.if_else(reset, 0, s_dn)
+    # (A small-step alarm leaves the fast sums as they are: the fast test goes on with them.)
+    reset_fast = ca.logic_or(ca.logic_or(start_fast, confirm), cancel)
+    s_up = ca.if_else(reset_fast, 0, s_up)
+    s_dn = ca.if_else(reset_fast, 0, s_dn)
+    cs_up = ca.if_else(reset, 0, cs_up)
+    cs_dn = ca.if_else(reset, 0, cs_dn)
 
     # Roll back to the change's start when the suspicion is raised.
-    snap = ca.if_else(alarm_up, snap_up, snap_dn)
-    m0 = ca.if_else(start, snap[0], m_prev)
-    c0 = ca.if_else(start, snap[1:3], c_prev)
+    snap = ca.if_else(start_small, ca.if_else(alarm_up_s, snap_up_s, snap_dn_s),
+                      ca.if_else(alarm_up, snap_up, snap_dn))
+    rollback = ca.logic_and(start, 1 - same_sign)
+    m0 = ca.if_else(rollback, snap[0], m_prev)
+    c0 = ca.if_else(rollback, snap[1:3], c_prev)
 
     # Kalman filters (random walk + information update), frozen when not learning.
     learn = ca.logic_and(ca.logic_and(gate, 1 - in_impact), 1 - keep_suspect)
@@ -667,6 +756,14 @@ def build_wrench_function() -> ca.Function:
     # The tests' statistics (pattern baselines, innovation variance) learn outside the event
     # guard only: the switch transients stay out of them.
     learn_t = ca.logic_and(learn, 1 - U["event_guard"][0])
+    # The small test's slow mass reference: follows m at SMALL_REF_TIME_S while the test is
+    # armed and learning, is m itself while it is not (sigma_m above arm_sigma, or after a
+    # change until a baseline is learnt again), and holds during a suspicion.
+    # (Not ``armed``: a stance switch's guard zeroes the pattern, hence its readiness.)
+    base_ready = ca.mmax(M["base_age"]) >= ready_time
+    track_slow = ca.logic_and(ca.logic_and(small_on, sigma_ok), base_ready)
+    m_slow = ca.if_else(track_slow, m_slow_prev + (learn * dt / SMALL_REF_TIME_S)
+                        * (m_prev - m_slow_prev), m_prev)
     # Re-baselining: a cumulative mean while a pattern's baseline is younger than
     # baseline_time (weight dt / age), learnt only once the mass has settled (sigma_m below
     # arm_sigma: not the filter's own convergence after a load); a confirmed load/unload
@@ -795,7 +892,9 @@ def build_wrench_function() -> ca.Function:
         P_mf=P_mf, phi_c=phi_c, phi_v=phi_v, mphi_c=mphi_c, mphi_v=mphi_v, m_base=m_base,
         P_b=P_b, base_age=base_age, var_e=var_e, var_z=var_z,
         var_z_age=var_z_age, ref_m=ref_m, ref_c=ref_c, ref_t=ref_t, ref_left=ref_left,
-        e_hold=e_hold))
+        e_hold=e_hold, m_slow=m_slow, cusum_small=ca.vertcat(cs_up, cs_dn),
+        snap_small=ca.vertcat(snap_up_s, snap_dn_s), t_zero_small=ca.vertcat(tz_up_s, tz_dn_s),
+        suspect_small=suspect_small))
     out = WRENCH_OUTPUT.pack_sx(dict(
         # Reported sigmas only: the filters' (scaled to the errors' std) and the floor.
         m=m_new, sigma_m=ca.sqrt(P["sigma_scale"][0] ** 2 * Pm + P["sigma_floor"][0] ** 2),
@@ -811,7 +910,8 @@ def build_wrench_function() -> ca.Function:
 
 WRENCH_SHARED = {"dt": "dt", "m_nominal": "trunk_mass"}
 """Estimator parameters that are controller parameters already (name -> controller parameter)."""
-WRENCH_LATE = ("sigma_friction", "friction_velocity")
+WRENCH_LATE = ("sigma_friction", "friction_velocity", "small_mass", "small_threshold",
+               "small_hold")
 """Estimator parameters added later: their block is at the end of the controller parameters."""
 
 WRENCH_CTRL_PARAMS = Layout("wrench_ctrl_params", [

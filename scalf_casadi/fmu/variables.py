@@ -238,6 +238,8 @@ CTRL_RANGES: dict[str, Range] = {
     "wrench_sigma_scale": (1e-6, 10.0),
     # Friction-aware balance of the wrench estimator
     "wrench_sigma_friction": (0.0, 1000.0), "wrench_friction_velocity": (1e-4, 10.0),
+    "wrench_small_mass": (0.0, 1000.0), "wrench_small_threshold": (1e-6, 1e4),
+    "wrench_small_hold": (1e-6, 10.0),
     "torque_offset_time": (0.0, 1000.0), "actuator_lag": (0.0, 0.2),
     # Contact-aware stance (controller.gait.contact_*; the config's bounds)
     "contact_aware": (0.0, 1.0), "contact_clearance": (1e-6, 0.2), "contact_timeout": (0.0, 0.3),
