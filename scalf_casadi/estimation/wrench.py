@@ -67,6 +67,15 @@ Events, told apart from the force innovation e = y_f - h_f m rotated to W (:mod:
   pattern's baseline is learnt again (a cumulative mean, once sigma_m is below ``arm_sigma``)
   and the test waits ``REBASE_READY_S`` of it per pattern: the per-pair residual changes with
   the load (the old baselines read it as the opposite event).
+* **small steps** (the payload floor, ``small_mass`` > 0): a second CUSUM, drift 0.5
+  ``small_mass`` g (noise-scaled by ``SMALL_DRIFT_SIGMAS``), threshold ``small_threshold``, on
+  e_test + |h_f| (m - m_slow), m_slow a slow reference of the mass (``SMALL_REF_TIME_S``): the
+  fast test's innovation decays as the mass filter and the baselines learn a step, so a step
+  below ~6 kg fell under its drift before its sums reached the threshold. Its suspicion holds
+  ``small_hold`` and is confirmed if the mean over the whole hold stays beyond its drift and
+  ``SMALL_PERSIST_SIGMAS`` running stds. The fast test keeps running through it (the estimates
+  are frozen, so a larger step shows in full) and takes it over with its own hold, keeping its
+  onset: a step both see is as fast as before (confirmed at the lower of the two levels).
 * **impact** (pendulum strike, push): a transient external wrench, seen as a large horizontal
   force innovation: chi-square (2 dof) of e_xy over its variance above ``impact_chi2``. Updates
   and the CUSUM freeze until ``impact_holdoff`` after the last alarm (nothing is learnt from it;
@@ -227,7 +236,8 @@ WRENCH_MEMORY = Layout("wrench_memory", [
     Field("snap_small", 6, "kg, m", "[m, c_x, c_y] when each small-step sum last left 0 "
           "[up; down]"),
     Field("t_zero_small", 2, "s", "time each small-step sum last left 0 [up, down]"),
-    Field("suspect_small", 1, "", "1: the current suspicion was raised by the small-step test"),
+    Field("suspect_small", 1, "", "1: the current suspicion was raised by the small-step test; "
+          "2: the fast test took it over; 0: the fast test raised it"),
 ])
 """Everything the estimator remembers from one tick to the next."""
 
@@ -613,7 +623,9 @@ def build_wrench_function() -> ca.Function:
     # The fast test also runs through a small-step suspicion (the estimates are frozen then, so
     # a larger step shows in full): its alarm takes the suspicion over (``upgrade``, below).
     free = ca.fabs(suspect_prev) < 0.5
-    was_small = ca.logic_and(M["suspect_small"] > 0.5, 1 - free)
+    was_small = ca.logic_and(ca.logic_and(M["suspect_small"] > 0.5, M["suspect_small"] < 1.5),
+                             1 - free)
+    from_small = ca.logic_and(M["suspect_small"] > 1.5, 1 - free)
     free_fast = ca.logic_or(free, was_small)
     cusum_on = ca.logic_and(ca.logic_and(gate_t, armed),
                             ca.logic_and(1 - in_impact, free_fast))
@@ -707,8 +719,12 @@ def build_wrench_function() -> ca.Function:
     # hold must stay beyond the drift and above half the first half.
     # ... by PERSIST_SIGMAS running stds of e_test (a within-stance swell of the moving-load
     # trot, ~35 N for 0.15 s, is not a load).
-    level = ca.if_else(was_small, drift_s + SMALL_PERSIST_SIGMAS * ca.sqrt(var_z_prev),
-                       drift + PERSIST_SIGMAS * ca.sqrt(var_z_prev))
+    # (A fast suspicion that took over a small-step one needs only the lower of the two
+    # levels: both tests saw the step; at 5 kg the fast level alone, 35 N, cancelled it.)
+    level_s = drift_s + SMALL_PERSIST_SIGMAS * ca.sqrt(var_z_prev)
+    level_f = drift + PERSIST_SIGMAS * ca.sqrt(var_z_prev)
+    level = ca.if_else(was_small, level_s, ca.if_else(from_small, ca.fmin(level_s, level_f),
+                                                      level_f))
     # A small-step suspicion is decided on the mean over its whole hold (a small step is no
     # impact to tell from a decay, and one half of the hold is a single stance, whose own
     # +-10 N wander is a third of a 3 kg step).
@@ -729,7 +745,8 @@ def build_wrench_function() -> ca.Function:
     early_sum = ca.if_else(keep_suspect, ca.if_else(start, 0, early_sum), 0)
     early_n = ca.if_else(keep_suspect, ca.if_else(start, 0, early_n), 0)
     s_time = ca.if_else(ca.logic_and(keep_suspect, 1 - start), s_time, 0)
-    suspect_small = ca.if_else(start, start_small, ca.if_else(keep_suspect, was_small, 0))
+    suspect_small = ca.if_else(start, ca.if_else(start_small, 1, ca.if_else(upgrade, 2, 0)),
+                               ca.if_else(keep_suspect, M["suspect_small"], 0))
     # A fast alarm that takes over a small-step suspicion of the same sign keeps its onset (and
     # the estimates, frozen since then at the values of that onset).
     same_sign = ca.logic_and(upgrade, suspect_prev * ca.if_else(alarm_up, 1, -1) > 0)

@@ -9,6 +9,7 @@ checks), then the runs. No number is adjusted.
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,10 @@ from scalf_casadi.report.experiments import (
 )
 from scalf_casadi.report.figures import write_figures
 from scalf_casadi.report.stats import seed_stats
+
+PAYLOAD_FLOOR_FILE = "wrench-floor.json"
+"""The wrench estimator's payload floor beside the report (``scripts/wrench_floor.py --heldout
+--out``): a campaign of its own, not one of the report's runs; quoted when present."""
 
 SECTION_TITLES = {
     "V-A": "V-A. CoM estimation with a predefined reference (Fig. 5, 6)",
@@ -772,7 +777,25 @@ def _wrench_criteria(summary: dict) -> list[str]:
         L += _table(["set", "section", "criterion", "ours", "met"],
                     [[c["set"], c["section"], c["claim"][len(WRENCH_CRITERIA_PREFIX):], c["ours"],
                       _mark(c["ok"])] for c in checks]) + [""]
+    L += _payload_floor(summary.get("payload_floor"))
     return L
+
+
+def _payload_floor(doc: dict | None) -> list[str]:
+    """The payload floor (:data:`PAYLOAD_FLOOR_FILE`): the smallest mass detected in every run,
+    and the smallest from which every criterion holds in every run."""
+    if not doc:
+        return []
+    fl = doc.get("floor") or {}
+    kg = lambda v: "none of the masses swept" if v is None else f"{v:g} kg"  # noqa: E731
+    n = sum(r.get("runs", 0) for r in doc.get("masses", []))
+    masses = ", ".join(f"{r['mass_kg']:g}" for r in doc.get("masses", []))
+    return [f"**Payload floor** ({doc.get('draw')} draw, realistic, {n} runs: {masses} kg at "
+            f"{doc.get('positions')} positions x seeds {doc.get('seeds')}; "
+            f"`scripts/wrench_floor.py`, `{PAYLOAD_FLOOR_FILE}`): a load is detected in every "
+            f"run from {kg(fl.get('detected_kg'))}; every criterion (mass <= 3 %, position <= 3 "
+            f"cm, load and unload <= 0.3 s, no false event) holds in every run from "
+            f"{kg(fl.get('criteria_kg'))}.", ""]
 
 
 def render_markdown(summary: dict, exps: tuple[Experiment, ...], figs: dict,
@@ -870,6 +893,10 @@ def write_report(results: dict[str, dict], exps: tuple[Experiment, ...], out_dir
     if wall0 is not None:
         info["wall_time_s"] = time.perf_counter() - wall0
     summary = {"run": info, "figures": figs, "search": _search_summary(search), **summary}
+    floor_file = out_dir / PAYLOAD_FLOOR_FILE
+    if floor_file.is_file():
+        floor = json.loads(floor_file.read_text())
+        summary["payload_floor"] = {k: v for k, v in floor.items() if k != "cases"}
     (out_dir / "report.md").write_text(render_markdown(summary, exps, figs, info))
     write_summary(summary, out_dir / "summary.json")
     return summary
