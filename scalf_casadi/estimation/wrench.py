@@ -74,8 +74,9 @@ Events, told apart from the force innovation e = y_f - h_f m rotated to W (:mod:
   below ~6 kg fell under its drift before its sums reached the threshold. Its suspicion holds
   ``small_hold`` and is confirmed if the mean over the whole hold stays beyond its drift and
   ``SMALL_PERSIST_SIGMAS`` running stds. The fast test keeps running through it (the estimates
-  are frozen, so a larger step shows in full) and takes it over with its own hold, keeping its
-  onset: a step both see is as fast as before (confirmed at the lower of the two levels).
+  are frozen, so a larger step shows in full) and takes it over as its own suspicion (its
+  onset, roll-back and hold; confirmed at the lower of the two levels): a step both see is as
+  fast as before.
 * **impact** (pendulum strike, push): a transient external wrench, seen as a large horizontal
   force innovation: chi-square (2 dof) of e_xy over its variance above ``impact_chi2``. Updates
   and the CUSUM freeze until ``impact_holdoff`` after the last alarm (nothing is learnt from it;
@@ -747,11 +748,11 @@ def build_wrench_function() -> ca.Function:
     s_time = ca.if_else(ca.logic_and(keep_suspect, 1 - start), s_time, 0)
     suspect_small = ca.if_else(start, ca.if_else(start_small, 1, ca.if_else(upgrade, 2, 0)),
                                ca.if_else(keep_suspect, M["suspect_small"], 0))
-    # A fast alarm that takes over a small-step suspicion of the same sign keeps its onset (and
-    # the estimates, frozen since then at the values of that onset).
-    same_sign = ca.logic_and(upgrade, suspect_prev * ca.if_else(alarm_up, 1, -1) > 0)
-    onset = ca.if_else(start_small, ca.if_else(alarm_up_s, tz_up_s, tz_dn_s),
-                       ca.if_else(same_sign, M["suspect_onset"], onset))
+    # A fast alarm that takes over a small-step suspicion is a fast start as without the small
+    # test: its own onset and roll-back (the small test's onset is earlier, as its sums leave 0
+    # at a lower level: the payload's "before" values were then older, and the mass estimate
+    # creeps up through a run; Table 3 realistic and the tune-small 15 kg payloads).
+    onset = ca.if_else(start_small, ca.if_else(alarm_up_s, tz_up_s, tz_dn_s), onset)
     reset = ca.logic_or(ca.logic_or(start, confirm), cancel)
     # (A small-step alarm leaves the fast sums as they are: the fast test goes on with them.)
     reset_fast = ca.logic_or(ca.logic_or(start_fast, confirm), cancel)
@@ -763,9 +764,8 @@ def build_wrench_function() -> ca.Function:
     # Roll back to the change's start when the suspicion is raised.
     snap = ca.if_else(start_small, ca.if_else(alarm_up_s, snap_up_s, snap_dn_s),
                       ca.if_else(alarm_up, snap_up, snap_dn))
-    rollback = ca.logic_and(start, 1 - same_sign)
-    m0 = ca.if_else(rollback, snap[0], m_prev)
-    c0 = ca.if_else(rollback, snap[1:3], c_prev)
+    m0 = ca.if_else(start, snap[0], m_prev)
+    c0 = ca.if_else(start, snap[1:3], c_prev)
 
     # Kalman filters (random walk + information update), frozen when not learning.
     learn = ca.logic_and(ca.logic_and(gate, 1 - in_impact), 1 - keep_suspect)
