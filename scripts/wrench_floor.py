@@ -42,11 +42,12 @@ from scalf_casadi.report.experiments import _ho_wrench_pyl, heldout_payloads  # 
 from scalf_casadi.sim.metrics import nan_to_none  # noqa: E402
 
 MASSES_KG = (2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0, 30.0)
-FLOOR_HELDOUT_SEED = 20261222
+FLOOR_HELDOUT_SEED = 20261223
 """Seed of the floor's held-out draw of positions and CoMs (the report's held-out draws use
-20260815-18, the tuning draws 4242-4245): looked at only to judge the floor. The first floor
-draw, seed 20261221, was looked at while the small-step test was worked on (its take-over's
-onset; docs/wrench-evaluation.md, "The payload floor"): seen, no longer a judge."""
+20260815-18, the tuning draws 4242-4245): looked at only to judge the floor. The earlier floor
+draws, seeds 20261221 and 20261222, were looked at while the small-step test was worked on (its
+take-over's onset, its retries; docs/wrench-evaluation.md, "The payload floor"): seen, no
+longer judges."""
 N_DRAW = 10
 CRITERIA = {"mass_pct": 3.0, "position_cm": 3.0, "load_s": 0.3, "unload_s": 0.3}
 """The wrench criteria per run: mass error <= 3 %, position error <= 3 cm, load and unload

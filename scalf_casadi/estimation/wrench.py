@@ -239,6 +239,9 @@ WRENCH_MEMORY = Layout("wrench_memory", [
     Field("t_zero_small", 2, "s", "time each small-step sum last left 0 [up, down]"),
     Field("suspect_small", 1, "", "1: the current suspicion was raised by the small-step test; "
           "2: the fast test took it over; 0: the fast test raised it"),
+    Field("retry", 2, "s", "the onset of the last suspicion dropped for not persisting, and the "
+          "time it stays the onset of a new one of the same sign (SMALL_RETRY_S; > 0 load, < 0 "
+          "unload)"),
 ])
 """Everything the estimator remembers from one tick to the next."""
 
@@ -315,6 +318,9 @@ SMALL_DRIFT_SIGMAS = 0.5
 SMALL_PERSIST_SIGMAS = 0.25
 """A small-step suspicion is confirmed only if the mean over the second half of its hold exceeds
 its drift by this many running stds of the tested innovation."""
+SMALL_RETRY_S = 1.0
+"""With the small-step test: a suspicion raised within this long after one of the same sign was
+dropped for not persisting keeps the dropped one's onset, s."""
 MIN_PAYLOAD = 1.0
 """|m_pyl| below this reports no payload position, kg."""
 REF_STAGES = 6
@@ -753,6 +759,24 @@ def build_wrench_function() -> ca.Function:
     # at a lower level: the payload's "before" values were then older, and the mass estimate
     # creeps up through a run; Table 3 realistic and the tune-small 15 kg payloads).
     onset = ca.if_else(start_small, ca.if_else(alarm_up_s, tz_up_s, tz_dn_s), onset)
+    # Retries (with the small-step test): a suspicion dropped for not persisting, followed
+    # within SMALL_RETRY_S by a new one of the same sign, is the same change seen again; the
+    # new one keeps the dropped one's onset (held-out 3-4 kg: the retry's own onset came 1.3-1.6
+    # s after the load, outside the 1 s in which an event matches its change).
+    drop = ca.logic_and(ca.logic_and(decide, 1 - persists), 1 - in_impact)
+    retry_prev = M["retry"]
+    retry_valid = ca.fabs(retry_prev[1]) > 0
+    retry_same = ca.logic_and(ca.logic_and(start, retry_valid),
+                              retry_prev[1] * ca.if_else(alarm_up, 1, -1) > 0)
+    onset = ca.if_else(ca.logic_and(retry_same, small_on), ca.fmin(onset, retry_prev[0]), onset)
+    retry_left = ca.fmax(ca.fabs(retry_prev[1]) - dt, 0) * ca.sign(retry_prev[1])
+    chain = ca.logic_and(retry_valid, retry_prev[1] * suspect_prev > 0)
+    retry = ca.if_else(ca.logic_and(drop, small_on),
+                       ca.vertcat(ca.if_else(chain, ca.fmin(retry_prev[0], M["suspect_onset"]),
+                                             M["suspect_onset"]),
+                                  suspect_prev * SMALL_RETRY_S),
+                       ca.if_else(ca.logic_or(confirm, start), ca.DM.zeros(2),
+                                  ca.vertcat(retry_prev[0], retry_left)))
     reset = ca.logic_or(ca.logic_or(start, confirm), cancel)
     # (A small-step alarm leaves the fast sums as they are: the fast test goes on with them.)
     reset_fast = ca.logic_or(ca.logic_or(start_fast, confirm), cancel)
@@ -911,7 +935,7 @@ def build_wrench_function() -> ca.Function:
         var_z_age=var_z_age, ref_m=ref_m, ref_c=ref_c, ref_t=ref_t, ref_left=ref_left,
         e_hold=e_hold, m_slow=m_slow, cusum_small=ca.vertcat(cs_up, cs_dn),
         snap_small=ca.vertcat(snap_up_s, snap_dn_s), t_zero_small=ca.vertcat(tz_up_s, tz_dn_s),
-        suspect_small=suspect_small))
+        suspect_small=suspect_small, retry=retry))
     out = WRENCH_OUTPUT.pack_sx(dict(
         # Reported sigmas only: the filters' (scaled to the errors' std) and the floor.
         m=m_new, sigma_m=ca.sqrt(P["sigma_scale"][0] ** 2 * Pm + P["sigma_floor"][0] ** 2),
