@@ -188,9 +188,26 @@ def main(argv=None) -> None:
                "positions": a.positions, "seeds": seeds, "overrides": a.set,
                "criteria": CRITERIA, "floor": fl, "masses": rows,
                "cases": [c for m in masses for c in by_mass.get(m, [])]}
-        a.out.parent.mkdir(parents=True, exist_ok=True)
-        a.out.write_text(json.dumps(nan_to_none(doc), indent=1, default=float) + "\n")
+        write_floor(doc, a.out)
         print(f"wrote {a.out}")
+
+
+CASE_KEYS = ("id", "seed", "mass_kg", "position", "identified_kg", "error_kg", "error_pct",
+             "position_error_cm", "detection_delay_s", "unload_detection_delay_s",
+             "false_events", "events", "fell")
+"""What the JSON keeps of each run (one line each)."""
+
+
+def write_floor(doc: dict, path: Path) -> None:
+    """The floor document as JSON: the figures indented, one line per run."""
+    doc = nan_to_none(doc)
+    head = {k: v for k, v in doc.items() if k != "cases"}
+    text = json.dumps(head, indent=1, default=float)[:-2]
+    cases = [json.dumps({k: c.get(k) for k in CASE_KEYS}, default=float)
+             for c in doc.get("cases", [])]
+    text += ',\n "cases": [\n  ' + ",\n  ".join(cases) + "\n ]\n}\n"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
 
 
 if __name__ == "__main__":

@@ -76,7 +76,8 @@ Events, told apart from the force innovation e = y_f - h_f m rotated to W (:mod:
   ``SMALL_PERSIST_SIGMAS`` running stds. The fast test keeps running through it (the estimates
   are frozen, so a larger step shows in full) and takes it over as its own suspicion (its
   onset, roll-back and hold; confirmed at the lower of the two levels): a step both see is as
-  fast as before.
+  fast as before. A suspicion raised within ``SMALL_RETRY_S`` after one of the same sign was
+  dropped for not persisting keeps the dropped one's onset (the same change, seen again).
 * **impact** (pendulum strike, push): a transient external wrench, seen as a large horizontal
   force innovation: chi-square (2 dof) of e_xy over its variance above ``impact_chi2``. Updates
   and the CUSUM freeze until ``impact_holdoff`` after the last alarm (nothing is learnt from it;

@@ -10,12 +10,12 @@
 
 from __future__ import annotations
 
+from test_event_timing import _guard
 from wrench_synth import Load, Noise, Runner, simulate, wrench_function
 
 from scalf_casadi.config.presets import REALISM_PRESETS
 from scalf_casadi.estimation.events import EVENT_LOAD, EVENT_UNLOAD
 from scalf_casadi.estimation.wrench import WrenchEstimator
-from test_event_timing import _guard
 
 _W = REALISM_PRESETS["realistic"]["controller"]["wrench"]
 REALISTIC = {k: _W[k] for k in ("detect_mass", "cusum_threshold", "hold_time", "q_mass",
