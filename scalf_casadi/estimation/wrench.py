@@ -317,8 +317,8 @@ detection time, ~0.5 s, so that a step keeps its level; short against the estima
 SMALL_DRIFT_SIGMAS = 0.5
 """Small-step test: its drift is at least this many running stds of the tested innovation."""
 SMALL_PERSIST_SIGMAS = 0.25
-"""A small-step suspicion is confirmed only if the mean over the second half of its hold exceeds
-its drift by this many running stds of the tested innovation."""
+"""A small-step suspicion is confirmed only if the mean over its whole hold exceeds its drift by
+this many running stds of the tested innovation."""
 SMALL_RETRY_S = 1.0
 """With the small-step test: a suspicion raised within this long after one of the same sign was
 dropped for not persisting keeps the dropped one's onset, s."""
