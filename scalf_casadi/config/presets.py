@@ -55,6 +55,11 @@ REALISM_PRESETS: dict[str, dict] = {
         # of the payload's RMS error to the filter's sigma of m - m_base (0.42) on the tuning
         # payloads (15, 20, 60 kg, seeds 1-10), the CoM's chosen on the trot-in-place CoMs
         # (seeds 1-3); scripts/wrench_sigma_shares.py, docs/wrench-evaluation.md.
+        # The small-step test (small_mass 3 kg, small_threshold 3 N s, small_hold 0.3 s): a
+        # second CUSUM against a slow mass reference finds payloads of 3-5 kg that the fast test
+        # (detect_mass 5 kg) missed; chosen on the tune-small positions, seeds 0-2
+        # (scripts/wrench_floor.py), checked on the 10-minute moving-load trot and the 100 kg
+        # pushes (docs/wrench-evaluation.md, "The payload floor").
         # The joint friction takes part of the stance forces (control/friction.py): the MPC's
         # height reference integrates the height error (the trunk stood 2 cm low without it).
         # ... and its velocity reference integrates the velocity error (slope-up: 16 % slow).
@@ -74,7 +79,9 @@ REALISM_PRESETS: dict[str, dict] = {
                                   "sigma_floor": [0.0, 0.0], "sigma_scale": [0.42, 0.3],
                                   "q_com": 0.005,
                                   "sigma_friction": [20.0, 10.0], "hold_time": 0.1,
-                                  "cusum_threshold": 2.0, "q_mass": 1.0}},
+                                  "cusum_threshold": 2.0, "q_mass": 1.0,
+                                  "small_mass": 3.0, "small_threshold": 3.0,
+                                  "small_hold": 0.3}},
     },
 }
 """What ``plant.realism`` fills in for Scalf-III: nested tables of defaults, under the keys a
