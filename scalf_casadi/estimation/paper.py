@@ -200,7 +200,12 @@ def _paper_body(M, s, P):
     m_ref = ca.if_else(M["m_ref"] > 0, M["m_ref"], m_r)
     m_ref_next = ca.if_else(ca.logic_and(ca.logic_and(complete, state < 0.5), 1 - beyond),
                             m_ref + 0.2 * (force_mass - m_ref), m_ref)
-    detect = ca.logic_and(ca.logic_and(complete, detections >= 2),
+    # Armed two gait cycles into the trot: the first half-cycles carry the stand-to-trot
+    # transient (the trunk drops onto the first pair and the feet land late under the actuator
+    # lag), whose plain means read as a load against the stand's m_r (a phantom 12-15 kg
+    # payload at 1.17 s, realistic sensing with the contact-aware stance).
+    armed = t > P["stand_time"] + 2 * P["period"]
+    detect = ca.logic_and(ca.logic_and(ca.logic_and(complete, detections >= 2), armed),
                           ca.logic_and(state < 0.5, ident))
 
     # Identification (eq. 24) from running sums. Sampling 'touchdown': c_old is the estimate
