@@ -50,7 +50,8 @@ PAPER_MEMORY = Layout("paper_memory", [
     Field("fz_count", 1, "ticks", "samples in fz_sum"),
     Field("force_mass", 1, "kg", "mean total vertical force / g of the last half-cycle"),
     Field("force_ref", 1, "kg", "force_mass after the last identification (0: use m_r)"),
-    Field("detections", 1, "", "consecutive half-cycles beyond the detection threshold"),
+    Field("detections", 1, "", "consecutive half-cycles beyond the detection threshold, "
+          "signed (> 0 rises, < 0 drops)"),
     Field("pyl_state", 1, "", "0 idle, 1 settling, 2 collecting (eq. 24)"),
     Field("pyl_sign", 1, "", "+1 load, -1 unload"),
     Field("pyl_timer", 1, "s", "time since the detection"),
@@ -192,20 +193,25 @@ def _paper_body(M, s, P):
     force_ref = ca.if_else(M["force_ref"] > 0, M["force_ref"], m_r)
     change = force_mass - force_ref
     beyond = ca.fabs(change) > P["detect_mass"]
-    detections = ca.if_else(complete, ca.if_else(beyond, M["detections"] + 1, 0),
-                            M["detections"])
+    # Eq. 23's rule, a change beyond detect_mass on two half-cycles in a row, counted with its
+    # sign (a load is two rises in a row, an unload two drops: the trot start's alternating
+    # half-cycle means, -18 / +11 / -15 kg, read as a load before, and eq. 24 then took the CoM
+    # estimate's own convergence for a 43.8 kg payload), and only once armed, two gait cycles
+    # into the trot (the stand-to-trot transient, a 12-15 kg phantom payload under realistic
+    # sensing).
+    armed = t > P["stand_time"] + 2 * P["period"]
+    up = ca.logic_and(beyond, change > 0)
+    dn = ca.logic_and(beyond, change < 0)
+    counted = ca.if_else(up, ca.fmax(M["detections"], 0) + 1,
+                         ca.if_else(dn, ca.fmin(M["detections"], 0) - 1, 0))
+    detections = ca.if_else(complete, ca.if_else(armed, counted, 0), M["detections"])
     state = M["pyl_state"]
     # Trotting reference of the supported mass: a slow average of the half-cycle masses while
     # nothing is being identified (the baseline the impulse mode subtracts).
     m_ref = ca.if_else(M["m_ref"] > 0, M["m_ref"], m_r)
     m_ref_next = ca.if_else(ca.logic_and(ca.logic_and(complete, state < 0.5), 1 - beyond),
                             m_ref + 0.2 * (force_mass - m_ref), m_ref)
-    # Armed two gait cycles into the trot: the first half-cycles carry the stand-to-trot
-    # transient (the trunk drops onto the first pair and the feet land late under the actuator
-    # lag), whose plain means read as a load against the stand's m_r (a phantom 12-15 kg
-    # payload at 1.17 s, realistic sensing with the contact-aware stance).
-    armed = t > P["stand_time"] + 2 * P["period"]
-    detect = ca.logic_and(ca.logic_and(ca.logic_and(complete, detections >= 2), armed),
+    detect = ca.logic_and(ca.logic_and(ca.logic_and(complete, ca.fabs(detections) >= 2), armed),
                           ca.logic_and(state < 0.5, ident))
 
     # Identification (eq. 24) from running sums. Sampling 'touchdown': c_old is the estimate
