@@ -102,9 +102,9 @@ def wrench_estimator(cfg: ControllerConfig, robot: RobotDescription) -> WrenchEs
     if mode != "off":
         q_home = robot.home_joint_angles(cfg.height)
         s_home = np.array(leg_momentum_function(robot)(q_home, np.zeros(q_home.size))[0]).ravel()
-    if mode == "full":
-        # The whole robot's inertia about its CoM (home stance) in the moment balance.
-        inertia = np.diag(robot.composite_inertia_B(robot.home_joint_angles(cfg.height)))
+        if mode == "full":
+            # The whole robot's inertia about its CoM (home stance) in the moment balance.
+            inertia = np.diag(robot.composite_inertia_B(q_home))
     return WrenchEstimator(dt=1.0 / cfg.rate_hz, inertia=tuple(float(x) for x in inertia),
                            m_nominal=cfg.trunk_mass,
                            leg_balance=(float(mode != "off"), float(mode == "full")),

@@ -211,7 +211,8 @@ def _paper_body(M, s, P):
     m_ref = ca.if_else(M["m_ref"] > 0, M["m_ref"], m_r)
     m_ref_next = ca.if_else(ca.logic_and(ca.logic_and(complete, state < 0.5), 1 - beyond),
                             m_ref + 0.2 * (force_mass - m_ref), m_ref)
-    detect = ca.logic_and(ca.logic_and(ca.logic_and(complete, ca.fabs(detections) >= 2), armed),
+    # (A count of 2 holds only armed: it restarts at every unarmed half-cycle.)
+    detect = ca.logic_and(ca.logic_and(complete, ca.fabs(detections) >= 2),
                           ca.logic_and(state < 0.5, ident))
 
     # Identification (eq. 24) from running sums. Sampling 'touchdown': c_old is the estimate
