@@ -11,7 +11,10 @@ stage's ``results.csv`` to ``docs/results/paper-search/<stage>.csv``:
 * ``search.settled_x_s`` / ``search.settled_y_s``: per axis, the time after which the error
   stays in its band to the end (``com.convergence_time_s`` is the same for both axes at once);
 * ``search.error_max_cm[0|1]``: per axis the largest error over the last 2 s (the metric's
-  ``com.error_cm`` is the median there).
+  ``com.error_cm`` is the median there);
+* payload runs that unload: ``search.identified_kg`` (the mass estimate just before the unload
+  starts, as the report reads Table 3) and ``search.after_unload_pct`` (the estimate at the
+  run's end, % of the payload's mass; the report's "back within 12 %" check).
 
 Usage::
 
@@ -44,7 +47,7 @@ STAGES = ("1-cy", "2-cx", "3-pendulum", "4-eq24-c2m60", "4-eq24-c1m20")
 RESULTS = ROOT / "docs" / "results" / "paper-search"
 EXTRA = ("search.first_in_band_s", "search.first_in_band_x_s", "search.first_in_band_y_s",
          "search.settled_x_s", "search.settled_y_s", "search.error_max_cm[0]",
-         "search.error_max_cm[1]")
+         "search.error_max_cm[1]", "search.identified_kg", "search.after_unload_pct")
 
 
 def _first(t: np.ndarray, inside: np.ndarray) -> float:
@@ -68,13 +71,20 @@ def convergence_columns(log_path: Path) -> dict[str, float]:
     band = np.asarray(COM_BAND_M)
     inside = err <= band
     late = t >= t[-1] - COM_WINDOW_S
-    return {"search.first_in_band_s": _first(t, inside.all(axis=1)),
+    cols = {"search.first_in_band_s": _first(t, inside.all(axis=1)),
             "search.first_in_band_x_s": _first(t, inside[:, 0]),
             "search.first_in_band_y_s": _first(t, inside[:, 1]),
             "search.settled_x_s": _settled(t, inside[:, 0]),
             "search.settled_y_s": _settled(t, inside[:, 1]),
             "search.error_max_cm[0]": 100.0 * float(err[late, 0].max()),
             "search.error_max_cm[1]": 100.0 * float(err[late, 1].max())}
+    truth, est = z["truth_m_pyl"].ravel(), z["est_m_pyl"].ravel()
+    mass = float(truth.max())
+    if mass > 0.0 and truth[-1] == 0.0:
+        carried = np.flatnonzero(truth >= mass)
+        cols["search.identified_kg"] = float(est[carried[-1]])
+        cols["search.after_unload_pct"] = 100.0 * abs(float(est[-1])) / mass
+    return cols
 
 
 def augment(out: Path) -> Path:

@@ -134,12 +134,12 @@ METHOD_PRESETS: dict[str, dict] = {
         "controller": {
             # Stage 1 (c_y on V-A), stages 2-3 (c_x on V-A, then the pendulum).
             "com": {"k_py": 0.3, "k_dy": 0.0, "k_px": 5e-4, "k_dx": 0.0, "window": 200,
-                    "dead_zone": [-5.0, 150.0], "force_threshold": [50.0, 50.0],
+                    "dead_zone": [-1.0, 101.0], "force_threshold": [200.0, 400.0],
                     "stance_window": [0.0, 1.0], "steady_time": 0.0},
             # Stage 4 (eq. 24 on the Table 3 cells [0.09, -0.07] m 60 kg, [0, 0] m 20 kg).
             "payload_id": {"method": "com-shift", "sampling": "cycles", "start": "settled",
-                           "cycles": 1, "old_cycles": 6, "settled_change": 0.004,
-                           "settled_stances": 6, "detect_velocity": False,
+                           "cycles": 4, "old_cycles": 1, "settled_change": 0.004,
+                           "settled_stances": 3, "detect_velocity": False,
                            "settle_time": 0.0, "settle_timeout": 12.0},
             "swing": {"k_cp": [0.0, 0.0]},
             "gait": {"strike_error": 10.0, "contact_aware": False},
