@@ -140,7 +140,7 @@ METHOD_PRESETS: dict[str, dict] = {
             "payload_id": {"method": "com-shift", "sampling": "cycles", "start": "settled",
                            "cycles": 4, "old_cycles": 1, "settled_change": 0.004,
                            "settled_stances": 3, "detect_velocity": False,
-                           "settle_time": 0.0, "settle_timeout": 12.0},
+                           "settle_time": 0.0, "settle_timeout": 11.0},
             "swing": {"k_cp": [0.0, 0.0]},
             "gait": {"strike_error": 10.0, "contact_aware": False},
         },

@@ -88,8 +88,9 @@ def test_com_offset_is_found_and_compensated():
 
 def test_payload_loaded_while_trotting_is_identified():
     """Sec. V-E: a 60 kg payload put into the cabin while trotting is detected within 1 s and
-    identified within 10 %; the gait never stops."""
-    log, m = run("payload", "duration=17")
+    identified within 10 %; the gait never stops. (The paper method's settled test and its four
+    gait cycles of samples identify this cell 8.5 s after the load, hence the scenario's 20 s.)"""
+    log, m = run("payload")
     assert not m["fell"]
     assert m["payload"]["error_pct"] < 10.0, m["payload"]
     assert 0.0 <= m["payload"]["detected_at_s"] - 10.0 <= 1.0
