@@ -30,6 +30,7 @@ from scalf_casadi.estimation.payload import (
     cycles_c_old,
     eq24_solution,
     eq24_terms,
+    half_cycle_count,
     half_cycle_update,
     settled_trigger,
 )
@@ -200,11 +201,7 @@ def _paper_body(M, s, P):
     # into the trot (the stand-to-trot transient, a 12-15 kg phantom payload under realistic
     # sensing).
     armed = t > P["stand_time"] + 2 * P["period"]
-    up = ca.logic_and(beyond, change > 0)
-    dn = ca.logic_and(beyond, change < 0)
-    counted = ca.if_else(up, ca.fmax(M["detections"], 0) + 1,
-                         ca.if_else(dn, ca.fmin(M["detections"], 0) - 1, 0))
-    detections = ca.if_else(complete, ca.if_else(armed, counted, 0), M["detections"])
+    detections = half_cycle_count(M["detections"], change, P["detect_mass"], complete, armed)
     state = M["pyl_state"]
     # Trotting reference of the supported mass: a slow average of the half-cycle masses while
     # nothing is being identified (the baseline the impulse mode subtracts).

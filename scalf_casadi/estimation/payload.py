@@ -73,6 +73,33 @@ def eq24_solution(s_ab, s_aa, sign):
     return ca.if_else(sign > 0, ca.fmax(m, 0), ca.fmin(m, 0))
 
 
+def half_cycle_count(count_prev, change, detect_mass, complete, armed):
+    """Eq. 23's count of half-cycles in a row whose supported mass changed, with its sign.
+
+    A load is two rises beyond ``detect_mass`` in a row, an unload two drops: the count goes
+    +1, +2, ... on rises and -1, -2, ... on drops, and a half-cycle of the other sign or within
+    ``detect_mass`` restarts it (the trot start's alternating half-cycle means, e.g. -18 / +11 /
+    -15 kg, are no load). Before the detection is ``armed`` (the stand-to-trot transient)
+    every completed half-cycle leaves it at 0.
+
+    Args:
+        count_prev: the count so far (> 0 rises, < 0 drops).
+        change: the completed half-cycle's mean supported mass minus the reference, kg.
+        detect_mass: smallest change counted, kg.
+        complete: 1 at the touchdown that completes a half-cycle (else the count holds).
+        armed: 1 once the detection may count.
+
+    Returns:
+        The new count; a load or an unload is detected at |count| >= 2.
+    """
+    beyond = ca.fabs(change) > detect_mass
+    up = ca.logic_and(beyond, change > 0)
+    dn = ca.logic_and(beyond, change < 0)
+    counted = ca.if_else(up, ca.fmax(count_prev, 0) + 1,
+                         ca.if_else(dn, ca.fmin(count_prev, 0) - 1, 0))
+    return ca.if_else(complete, ca.if_else(armed, counted, 0), count_prev)
+
+
 def settled_trigger(count_prev, c_xy, c_cycle, touchdown, reset, max_change):
     """One tick of the 'settled' test of the CoM estimate (the start of eq. 24's samples).
 
